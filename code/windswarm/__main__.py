@@ -1,0 +1,5 @@
+import sys
+
+from windswarm.cli import main
+
+sys.exit(main())
