@@ -1,0 +1,247 @@
+"""Sampling wind fields at robot positions (:mod:`windswarm.wind.sampler`)
+========================================================================
+
+The stored fields live on a periodic grid ``x_i = i dx``, ``y_j = j dy`` of a
+``lx`` x ``ly`` domain and on frames ``t_k = t0 + k dt``. A query at time ``t`` and
+point ``(x, y)`` is interpolated bilinearly in space, with periodic wrap-around,
+and linearly in time. Both samplers are exact at grid nodes and for fields that
+are linear between nodes.
+
+.. autosummary::
+
+   WindField   one field; NumPy and torch queries of any shape
+   WindBank    a stack of fields on one grid; batched torch queries for E environments
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+VARIABLES = ("u", "v", "p")
+
+
+def _check_window(t_min: float, t_max: float, t0: float, t_end: float, name: str) -> None:
+    # small slack so that t_end itself, reached by summing float steps, is accepted
+    eps = 1e-6 * max(1.0, abs(t_end))
+    if t_min < t0 - eps or t_max > t_end + eps:
+        raise ValueError(
+            f"{name}: query time(s) in [{t_min:.6g}, {t_max:.6g}] s fall outside the stored "
+            f"window [{t0:.6g}, {t_end:.6g}] s"
+        )
+
+
+class WindBank:
+    """A stack of F wind fields on one grid, sampled in batches with torch.
+
+    Parameters
+    ----------
+    data : array-like, shape (F, T, 3, ny, nx)
+        ``u``, ``v`` (m s-1) and ``p`` (Pa) of each field on frames ``t0 + k dt``.
+    t0 : float
+        Time of frame 0, s.
+    dt : float
+        Frame period, s.
+    lx, ly : float
+        Domain size, m. Grid spacing is ``lx / nx``, ``ly / ny``; node 0 sits at 0.
+    ids : sequence of int, optional
+        Dataset ids of the fields, for messages and records.
+    device, dtype
+        Where the stack lives.
+    """
+
+    def __init__(
+        self,
+        data: np.ndarray | torch.Tensor,
+        t0: float,
+        dt: float,
+        lx: float,
+        ly: float,
+        ids: list[int] | None = None,
+        device: str | torch.device = "cpu",
+        dtype: torch.dtype = torch.float32,
+    ) -> None:
+        data = torch.as_tensor(data, dtype=dtype, device=device)
+        if data.ndim != 5 or data.shape[2] != 3:
+            raise ValueError(f"WindBank data must have shape (F, T, 3, ny, nx), got {data.shape}")
+        if data.shape[1] < 2:
+            raise ValueError("WindBank needs at least two frames to interpolate in time")
+        self.data = data.contiguous()
+        self.num_fields, self.num_frames, _, self.ny, self.nx = data.shape
+        self.t0, self.dt, self.lx, self.ly = float(t0), float(dt), float(lx), float(ly)
+        self.ids = list(ids) if ids is not None else list(range(self.num_fields))
+        # flat view (F*T*ny*nx, 3) for a single gather per corner
+        self._flat = self.data.permute(0, 1, 3, 4, 2).reshape(-1, 3)
+
+    @property
+    def t_end(self) -> float:
+        """Time of the last frame, s."""
+        return self.t0 + (self.num_frames - 1) * self.dt
+
+    @property
+    def device(self) -> torch.device:
+        return self.data.device
+
+    def to(self, device: str | torch.device) -> WindBank:
+        return WindBank(self.data, self.t0, self.dt, self.lx, self.ly, self.ids, device)
+
+    @classmethod
+    def from_files(
+        cls, paths: list[str | Path], device: str | torch.device = "cpu"
+    ) -> WindBank:
+        """Load whole fields from ``wind_*.nc`` files (all on the same grid and frames)."""
+        fields = [WindField.open(p) for p in paths]
+        ref = fields[0]
+        for f, p in zip(fields, paths, strict=True):
+            if f.data.shape != ref.data.shape or f.t0 != ref.t0 or f.dt != ref.dt:
+                raise ValueError(f"{p}: grid or frames differ from {paths[0]}")
+        data = np.stack([f.data for f in fields])
+        ids = [f.field_id for f in fields]
+        return cls(data, ref.t0, ref.dt, ref.lx, ref.ly, ids=ids, device=device)
+
+    def sample(self, field_index: torch.Tensor, t: torch.Tensor, xy: torch.Tensor) -> torch.Tensor:
+        """Interpolate u, v, p at robot positions.
+
+        Parameters
+        ----------
+        field_index : LongTensor, shape (E,)
+            Field of each environment, in ``range(num_fields)``.
+        t : Tensor, shape (E,) or scalar
+            Time of each environment, s; must lie in ``[t0, t_end]``.
+        xy : Tensor, shape (E, n, 2)
+            Positions, m; wrapped periodically into the domain.
+
+        Returns
+        -------
+        Tensor, shape (E, n, 3)
+            ``u``, ``v`` in m s-1 and ``p`` in Pa.
+        """
+        E, n, _ = xy.shape
+        t = torch.as_tensor(t, dtype=xy.dtype, device=xy.device).expand(E)
+        _check_window(float(t.min()), float(t.max()), self.t0, self.t_end, "WindBank.sample")
+        s = ((t - self.t0) / self.dt).clamp(0, self.num_frames - 1)
+        k0 = s.floor().long().clamp(max=self.num_frames - 2)
+        wt = (s - k0).unsqueeze(1).unsqueeze(2)  # (E, 1, 1)
+
+        gx = xy[..., 0] / (self.lx / self.nx)
+        gy = xy[..., 1] / (self.ly / self.ny)
+        ix0 = gx.floor()
+        iy0 = gy.floor()
+        wx = (gx - ix0).unsqueeze(-1)  # (E, n, 1)
+        wy = (gy - iy0).unsqueeze(-1)
+        ix0 = ix0.long().remainder(self.nx)
+        iy0 = iy0.long().remainder(self.ny)
+        ix1 = (ix0 + 1).remainder(self.nx)
+        iy1 = (iy0 + 1).remainder(self.ny)
+
+        frame = (field_index.to(xy.device).long() * self.num_frames + k0).unsqueeze(1)  # (E, 1)
+        plane = self.ny * self.nx
+        out = torch.zeros(E, n, 3, dtype=self.data.dtype, device=xy.device)
+        for dk, w_t in ((0, 1.0 - wt), (1, wt)):
+            base = (frame + dk) * plane
+            c00 = self._flat[base + iy0 * self.nx + ix0]
+            c01 = self._flat[base + iy0 * self.nx + ix1]
+            c10 = self._flat[base + iy1 * self.nx + ix0]
+            c11 = self._flat[base + iy1 * self.nx + ix1]
+            bottom = c00 + wx * (c01 - c00)
+            top = c10 + wx * (c11 - c10)
+            out = out + w_t * (bottom + wy * (top - bottom))
+        return out
+
+
+class WindField:
+    """One wind field, sampled with NumPy or torch at arbitrary times and points.
+
+    Parameters
+    ----------
+    data : ndarray, shape (T, 3, ny, nx)
+        ``u``, ``v`` (m s-1) and ``p`` (Pa) on frames ``t0 + k dt``.
+    t0, dt : float
+        Time of frame 0 and frame period, s.
+    lx, ly : float
+        Domain size, m.
+    field_id : int
+        Dataset id, for messages.
+    """
+
+    def __init__(
+        self, data: np.ndarray, t0: float, dt: float, lx: float, ly: float, field_id: int = -1
+    ) -> None:
+        data = np.asarray(data)
+        if data.ndim != 4 or data.shape[1] != 3:
+            raise ValueError(f"WindField data must have shape (T, 3, ny, nx), got {data.shape}")
+        self.data = data
+        self.t0, self.dt, self.lx, self.ly = float(t0), float(dt), float(lx), float(ly)
+        self.field_id = int(field_id)
+        self._bank: WindBank | None = None
+
+    @property
+    def t_end(self) -> float:
+        """Time of the last frame, s."""
+        return self.t0 + (self.data.shape[0] - 1) * self.dt
+
+    @classmethod
+    def from_dataset(cls, ds) -> WindField:  # ds: xarray.Dataset
+        """Build from a dataset opened with :func:`windswarm.wind.open_field` (loads it)."""
+        time = ds["time"].values.astype(np.float64)
+        dt = float(ds.attrs.get("frame_period_s", time[1] - time[0]))
+        data = np.stack([ds[name].values for name in VARIABLES], axis=1)
+        return cls(
+            data,
+            t0=float(time[0]),
+            dt=dt,
+            lx=float(ds.attrs["domain_length_x_m"]),
+            ly=float(ds.attrs["domain_length_y_m"]),
+            field_id=int(ds.attrs.get("field_id", -1)),
+        )
+
+    @classmethod
+    def open(cls, path_or_id: str | Path | int, data_dir: str | Path | None = None) -> WindField:
+        """Open ``wind_{id:03d}.nc`` (or a path) and load it whole."""
+        from windswarm.wind.dataset import open_field
+
+        with open_field(path_or_id, data_dir=data_dir) as ds:
+            return cls.from_dataset(ds)
+
+    def sample(self, t, x, y) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """NumPy query; ``t`` (s), ``x``, ``y`` (m) broadcast together.
+
+        Returns
+        -------
+        u, v, p : ndarray
+            Wind components in m s-1 and pressure in Pa, in the broadcast shape.
+        """
+        t, x, y = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (t, x, y)))
+        _check_window(float(t.min()), float(t.max()), self.t0, self.t_end, f"field {self.field_id}")
+        T, _, ny, nx = self.data.shape
+        s = np.clip((t - self.t0) / self.dt, 0, T - 1)
+        k0 = np.minimum(np.floor(s).astype(np.int64), T - 2)
+        wt = s - k0
+        gx, gy = x / (self.lx / nx), y / (self.ly / ny)
+        ix0, iy0 = np.floor(gx), np.floor(gy)
+        wx, wy = gx - ix0, gy - iy0
+        ix0 = ix0.astype(np.int64) % nx
+        iy0 = iy0.astype(np.int64) % ny
+        ix1, iy1 = (ix0 + 1) % nx, (iy0 + 1) % ny
+        out = []
+        for c in range(3):
+            val = 0.0
+            for dk, w_t in ((0, 1.0 - wt), (1, wt)):
+                f = self.data[:, c]
+                k = k0 + dk
+                bottom = f[k, iy0, ix0] + wx * (f[k, iy0, ix1] - f[k, iy0, ix0])
+                top = f[k, iy1, ix0] + wx * (f[k, iy1, ix1] - f[k, iy1, ix0])
+                val = val + w_t * (bottom + wy * (top - bottom))
+            out.append(val)
+        return out[0], out[1], out[2]
+
+    def sample_torch(self, t: torch.Tensor, xy: torch.Tensor) -> torch.Tensor:
+        """Torch query: ``t`` scalar (s), ``xy`` (..., 2) in m; returns (..., 3) = u, v, p."""
+        if self._bank is None or self._bank.device != xy.device:
+            self._bank = WindBank(self.data[None], self.t0, self.dt, self.lx, self.ly,
+                                  ids=[self.field_id], device=xy.device)
+        flat = xy.reshape(1, -1, 2)
+        out = self._bank.sample(torch.zeros(1, dtype=torch.long), torch.as_tensor(t), flat)
+        return out.reshape(*xy.shape[:-1], 3)
