@@ -20,3 +20,15 @@ properties:
     enum: [cpu, cuda]
     description: Torch device for simulation and training; cuda is used only when present.
     default: cpu
+  wind_dir:
+    type: string
+    description: Folder of the wind files, index.csv and SHA256SUMS (relative to the project root).
+    default: wind_data
+  checkpoint_dir:
+    type: string
+    description: Folder of the trained checkpoints and their sidecars.
+    default: checkpoints
+  results_dir:
+    type: string
+    description: Folder of intermediate results (evaluation records, training curves, logs).
+    default: results

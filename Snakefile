@@ -1,0 +1,19 @@
+# windswarm: reproduction of Patino et al., RA-L 2023 (aerial robot swarms in turbulent winds).
+#
+#   snakemake --cores 2 all                                   # default profile
+#   snakemake --cores 2 --configfile config/smoke.yaml all    # CI-sized run
+#   snakemake --cores 2 figures/re_evolution.pdf              # one figure and what it needs
+
+
+include: "rules/common.smk"
+
+
+# ---- stages: wind -> swarm -> training -> evaluation -> figures
+include: "rules/wind.smk"
+include: "rules/swarm.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        get_final_output(),

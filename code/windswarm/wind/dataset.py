@@ -1,0 +1,340 @@
+"""Wind files: writing, opening, indexing and verifying (:mod:`windswarm.wind.dataset`)
+=====================================================================================
+
+One CF-1.12 / ACDD-1.3 netCDF-4 file per field, ``wind_{id:03d}.nc``, dims
+(time, y, x), float32, chunked by frame and compressed. A data directory also holds
+
+- ``index.csv``: one row per field (id, seed, split, parameters, sha256, content hash,
+  bytes, max speed, mean Re), the only record of the train/test split;
+- ``SHA256SUMS``: the files' sha256 in ``sha256sum -c`` format.
+
+Two checksums because the bytes of a netCDF file depend on the library that wrote it,
+while :func:`content_hash` depends only on the array values.
+
+.. autosummary::
+
+   write_field
+   open_field
+   content_hash
+   write_index
+   verify_directory
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import os
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
+from windswarm.wind.generate import FieldResult
+
+DATA_VARIABLES = ("u", "v", "p", "vorticity", "reynolds_number")
+HASHED_VARIABLES = ("time", "y", "x") + DATA_VARIABLES
+INDEX_NAME = "index.csv"
+NOMINAL_EPOCH = "2000-01-01 00:00:00"  # CF time needs an epoch; only differences are meaningful
+SUMS_NAME = "SHA256SUMS"
+INDEX_COLUMNS = (
+    "id", "seed", "split", "scale", "sim_grid", "store_grid", "n_frames", "frame_period_s",
+    "forcing_rate_m2_s3", "viscosity_m2_s", "sha256", "content_hash", "bytes",
+    "max_speed_m_s", "mean_reynolds_number",
+)  # fmt: skip
+
+
+def field_path(field_id: int, data_dir: str | Path) -> Path:
+    return Path(data_dir) / f"wind_{field_id:03d}.nc"
+
+
+def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
+    """The CF/ACDD dataset of one simulated field."""
+    n = cfg.store_grid
+    coord = np.arange(n) * (cfg.domain_length / n)
+    dims = ("time", "y", "x")
+    ds = xr.Dataset(
+        {
+            "u": (dims, result.u, {
+                "standard_name": "x_wind", "long_name": "wind velocity, x component",
+                "units": "m s-1"}),
+            "v": (dims, result.v, {
+                "standard_name": "y_wind", "long_name": "wind velocity, y component",
+                "units": "m s-1"}),
+            "p": (dims, result.p, {
+                "standard_name": "air_pressure_anomaly",
+                "long_name": "static pressure of the incompressible flow, zero spatial mean",
+                "units": "Pa",
+                "comment": "Solution of lap(p) = 2 rho (du/dx dv/dy - du/dy dv/dx) with "
+                f"rho = {AIR_DENSITY} kg m-3, computed spectrally from u and v."}),
+            "vorticity": (dims, result.vorticity, {
+                "standard_name": "atmosphere_relative_vorticity",
+                "long_name": "vorticity dv/dx - du/dy", "units": "s-1"}),
+            "reynolds_number": (("time",), result.reynolds_number, {
+                "long_name": "Reynolds number rho mean|u| L / mu",
+                "units": "1",
+                "comment": f"rho = {AIR_DENSITY} kg m-3, mu = {AIR_DYNAMIC_VISCOSITY} Pa s, "
+                f"L = {cfg.domain_length} m, mean over the stored grid nodes."}),
+        },
+        coords={
+            "time": ("time", result.time, {
+                "standard_name": "time", "long_name": "time since the start of the episode window",
+                "units": f"seconds since {NOMINAL_EPOCH}", "calendar": "proleptic_gregorian",
+                "units_metadata": "leap_seconds: none",
+                "axis": "T",
+                "comment": f"The epoch is nominal: time is seconds from the episode start, which "
+                f"follows {cfg.spinup} s of spin-up. Open with decode_times=False to read seconds."}),
+            "y": ("y", coord, {
+                "standard_name": "projection_y_coordinate", "long_name": "y position",
+                "units": "m", "axis": "Y"}),
+            "x": ("x", coord, {
+                "standard_name": "projection_x_coordinate", "long_name": "x position",
+                "units": "m", "axis": "X"}),
+        },
+    )  # fmt: skip
+    params = {f"param_{k}": v for k, v in result.params.items()}
+    ds.attrs = {
+        "Conventions": "CF-1.12, ACDD-1.3",
+        "title": f"windswarm turbulent 2-D wind field {result.field_id:03d}",
+        "summary": (
+            "Forced 2-D incompressible Navier-Stokes turbulence on a periodic "
+            f"{cfg.domain_length} m square (fluidsim ns2d, pseudo-spectral, RK4), for the "
+            "reproduction of Patino et al., RA-L 2023. Static pressure from the Poisson equation."
+        ),
+        "keywords": "turbulence, wind, Navier-Stokes, aerial robots, swarm",
+        "license": "CC-BY-4.0",
+        "source": "fluidsim ns2d (https://fluidsim.readthedocs.io), windswarm.wind.generate",
+        "references": "Patino, Mayya, Calderon, Daniilidis, Saldana, IEEE RA-L 2023",
+        "history": "generated by `windswarm generate-wind`",
+        "creator_name": "windswarm contributors",
+        "processing_level": "model output",
+        "field_id": result.field_id,
+        "seed": result.seed,
+        "split": cfg.split_of(result.field_id),
+        "similarity_scale": result.scale,
+        "frame_period_s": cfg.frame_period,
+        "domain_length_x_m": cfg.domain_length,
+        "domain_length_y_m": cfg.domain_length,
+        "air_density_kg_m3": AIR_DENSITY,
+        **params,
+    }
+    return ds
+
+
+def write_field(result: FieldResult, cfg: WindConfig, path: str | Path) -> Path:
+    """Write a field atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds = to_dataset(result, cfg)
+    n = cfg.store_grid
+    encoding = {
+        name: {"zlib": True, "complevel": cfg.compression_level, "shuffle": True,
+               "chunksizes": (1, n, n), "dtype": "float32"}
+        for name in ("u", "v", "p", "vorticity")
+    }  # fmt: skip
+    encoding["reynolds_number"] = {"dtype": "float32", "_FillValue": None}
+    encoding.update({name: {"_FillValue": None} for name in ("time", "y", "x")})
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+class WindFileError(ValueError):
+    """A wind file that is missing, unreadable or not what the index says."""
+
+
+def resolve(path_or_id: str | Path | int, data_dir: str | Path | None = None) -> Path:
+    if isinstance(path_or_id, int | np.integer):
+        return field_path(int(path_or_id), data_dir or "wind_data")
+    return Path(path_or_id)
+
+
+def open_field(path_or_id: str | Path | int, data_dir: str | Path | None = None) -> xr.Dataset:
+    """Open one wind file lazily.
+
+    Parameters
+    ----------
+    path_or_id : str, Path or int
+        A file path, or a field id looked up as ``wind_{id:03d}.nc`` in ``data_dir``.
+    data_dir : str or Path, optional
+        Data directory for ids (default ``wind_data``).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``u``, ``v`` (m s-1), ``p`` (Pa), ``vorticity`` (s-1) on (time, y, x) and
+        ``reynolds_number`` (time); values are read on access.
+
+    Raises
+    ------
+    WindFileError
+        Naming the file when it is missing, unreadable or lacks a variable.
+    """
+    path = resolve(path_or_id, data_dir)
+    if not path.is_file():
+        raise WindFileError(f"{path}: wind file not found")
+    try:
+        ds = xr.open_dataset(path, engine="netcdf4", decode_times=False, cache=False)
+    except Exception as exc:  # netCDF4 raises OSError/RuntimeError variants
+        raise WindFileError(f"{path}: not a readable netCDF file ({exc})") from exc
+    missing = [v for v in DATA_VARIABLES if v not in ds.variables]
+    if missing:
+        ds.close()
+        raise WindFileError(f"{path}: missing variable(s) {', '.join(missing)}")
+    return ds
+
+
+def content_hash(ds: xr.Dataset) -> str:
+    """sha256 of the array values (name, dtype, shape, C-order bytes), engine-independent."""
+    h = hashlib.sha256()
+    for name in HASHED_VARIABLES:
+        values = np.ascontiguousarray(ds[name].values)
+        h.update(f"{name}:{values.dtype.str}:{values.shape};".encode())
+        h.update(values.tobytes())
+    return h.hexdigest()
+
+
+def file_sha256(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def index_row(path: Path) -> dict[str, object]:
+    with open_field(path) as ds:
+        a = ds.attrs
+        speed = np.sqrt(ds["u"].values ** 2 + ds["v"].values ** 2)
+        return {
+            "id": int(a["field_id"]),
+            "seed": int(a["seed"]),
+            "split": a["split"],
+            "scale": f"{float(a['similarity_scale']):.6f}",
+            "sim_grid": int(a["param_sim_grid"]),
+            "store_grid": ds.sizes["x"],
+            "n_frames": ds.sizes["time"],
+            "frame_period_s": float(a["frame_period_s"]),
+            "forcing_rate_m2_s3": f"{float(a['param_forcing_rate']):.6g}",
+            "viscosity_m2_s": f"{float(a['param_viscosity']):.6g}",
+            "sha256": file_sha256(path),
+            "content_hash": content_hash(ds),
+            "bytes": path.stat().st_size,
+            "max_speed_m_s": f"{float(speed.max()):.4f}",
+            "mean_reynolds_number": f"{float(ds['reynolds_number'].mean()):.6g}",
+        }
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_index(paths: list[str | Path], data_dir: str | Path) -> list[dict[str, object]]:
+    """Write ``index.csv`` and ``SHA256SUMS`` for ``paths`` (sorted by id) into ``data_dir``."""
+    data_dir = Path(data_dir)
+    rows = sorted((index_row(Path(p)) for p in paths), key=lambda r: r["id"])
+    lines = [",".join(INDEX_COLUMNS)]
+    lines += [",".join(str(r[c]) for c in INDEX_COLUMNS) for r in rows]
+    _atomic_write_text(data_dir / INDEX_NAME, "\n".join(lines) + "\n")
+    sums = "".join(f"{r['sha256']}  {field_path(int(r['id']), '.').name}\n" for r in rows)
+    _atomic_write_text(data_dir / SUMS_NAME, sums)
+    return rows
+
+
+def read_index(data_dir: str | Path) -> list[dict[str, str]]:
+    """Rows of ``index.csv`` as dicts of strings."""
+    path = Path(data_dir) / INDEX_NAME
+    if not path.is_file():
+        raise WindFileError(f"{path}: index not found (run `windswarm index-wind`)")
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    missing = set(INDEX_COLUMNS) - set(rows[0] if rows else INDEX_COLUMNS)
+    if missing:
+        raise WindFileError(f"{path}: missing column(s) {sorted(missing)}")
+    return rows
+
+
+def split_ids(data_dir: str | Path, split: str) -> list[int]:
+    """Ids of the fields of ``split`` ("train" or "test") recorded in ``index.csv``."""
+    ids = [int(r["id"]) for r in read_index(data_dir) if r["split"] == split]
+    if not ids:
+        raise WindFileError(f"{Path(data_dir) / INDEX_NAME}: no field in split {split!r}")
+    return ids
+
+
+def _read_sums(path: Path) -> dict[str, str]:
+    sums = {}
+    for number, line in enumerate(path.read_text().splitlines(), 1):
+        parts = line.split()
+        if len(parts) != 2 or len(parts[0]) != 64:
+            raise WindFileError(f"{path}:{number}: not a `sha256sum` line: {line!r}")
+        sums[parts[1].lstrip("*")] = parts[0]
+    return sums
+
+
+def verify_directory(
+    data_dir: str | Path, ids: list[int] | None = None, deep: bool = True
+) -> list[str]:
+    """Check the files of ``data_dir`` against ``index.csv`` and ``SHA256SUMS``.
+
+    Parameters
+    ----------
+    ids : list of int, optional
+        Only these fields (default: every field of the index).
+    deep : bool
+        Also open each file and compare its variables and content hash.
+
+    Returns
+    -------
+    list of str
+        One message per problem, each naming the file; empty when all is well.
+    """
+    data_dir = Path(data_dir)
+    problems: list[str] = []
+    try:
+        rows = {int(r["id"]): r for r in read_index(data_dir)}
+    except WindFileError as exc:
+        return [str(exc)]
+    sums_path = data_dir / SUMS_NAME
+    if not sums_path.is_file():
+        return [f"{sums_path}: checksum manifest not found"]
+    try:
+        sums = _read_sums(sums_path)
+    except WindFileError as exc:
+        return [str(exc)]
+    for field_id in ids if ids is not None else sorted(rows):
+        path = field_path(field_id, data_dir)
+        row = rows.get(field_id)
+        if row is None:
+            problems.append(f"{path}: id {field_id} is not in {INDEX_NAME}")
+            continue
+        if not path.is_file():
+            problems.append(f"{path}: missing")
+            continue
+        size = path.stat().st_size
+        if size != int(row["bytes"]):
+            what = "truncated" if size < int(row["bytes"]) else "larger than recorded"
+            problems.append(f"{path}: {what} ({size} bytes, index says {row['bytes']})")
+            continue
+        digest = file_sha256(path)
+        if sums.get(path.name) is None:
+            problems.append(f"{path}: not listed in {SUMS_NAME}")
+        elif digest != sums[path.name] or digest != row["sha256"]:
+            problems.append(f"{path}: wrong checksum (sha256 {digest[:12]}..., expected "
+                            f"{sums[path.name][:12]}...)")  # fmt: skip
+            continue
+        if deep:
+            try:
+                with open_field(path) as ds:
+                    if content_hash(ds) != row["content_hash"]:
+                        problems.append(f"{path}: array contents differ from the index")
+            except WindFileError as exc:
+                problems.append(str(exc).replace("missing variable", "wrong variables: missing"))
+    return problems

@@ -1,0 +1,226 @@
+"""Simulating wind fields with fluidsim (:mod:`windswarm.wind.generate`)
+======================================================================
+
+One field is a run of fluidsim's ``ns2d`` solver (pseudo-spectral 2-D incompressible
+Navier-Stokes in vorticity form, RK4, fixed time step so frames land exactly every
+``frame_period``) on a periodic square, read in physical units (m, s, m s-1):
+
+1. numpy's global generator is seeded with the field's seed before ``Simul`` is built
+   (fluidsim's ``tcrandom`` forcing draws its seeds from it), and the initial vorticity
+   is a seeded random field given ``in_script`` (fluidsim's own ``noise`` initial field
+   reseeds itself with 42, so every run would be the same);
+2. after ``spinup`` seconds, every frame's vorticity is truncated to the stored grid,
+   where velocity, vorticity, static pressure and Re are computed spectrally;
+3. if the maximum speed of the run exceeds ``max_speed``, the field is simulated again
+   under the Navier-Stokes similarity u -> c u, t -> t / c, nu -> c nu (forcing rate
+   c**3, initial vorticity c, forcing correlation time 1 / c), so the stored field is a
+   Navier-Stokes solution of its own parameters, not a rescaled copy.
+
+Raw fluidsim output goes to a temporary folder that is removed afterwards.
+
+.. autosummary::
+
+   simulate_field
+   FieldResult
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import tempfile
+import time as wallclock
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from windswarm.wind import spectral
+from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class FieldResult:
+    """A simulated field on the stored grid; arrays are (time, y, x) float32."""
+
+    field_id: int
+    seed: int
+    time: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    p: np.ndarray
+    vorticity: np.ndarray
+    reynolds_number: np.ndarray
+    scale: float
+    """Similarity factor c applied to the base parameters (1.0 when not rescaled)."""
+    params: dict = field(default_factory=dict)
+    """Effective simulation parameters (after rescaling)."""
+    wall_seconds: float = 0.0
+    attempts: int = 1
+
+
+def initial_vorticity(cfg: WindConfig, seed: int, n: int) -> np.ndarray:
+    """Seeded random vorticity (s-1) on an n-grid with rms speed ``cfg.init_rms_speed``.
+
+    Energy spectrum E(k) ~ k**4 exp(-2 (k / k0)**2), peaked at k0 = init_peak_wavenumber
+    (units of 2 pi / L), with uniformly random phases.
+    """
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 1]))
+    kx, ky = spectral.wavenumbers(n, cfg.domain_length)
+    kmag = np.sqrt(kx**2 + ky**2)
+    k = kmag / (2 * np.pi / cfg.domain_length)
+    # |w_hat|^2 ~ k^2 E(k) / (2 pi k): vorticity of a field with energy spectrum E
+    energy = k**4 * np.exp(-2 * (k / cfg.init_peak_wavenumber) ** 2)
+    amplitude = kmag * np.sqrt(energy / np.maximum(k, 1.0))
+    w_hat = amplitude * np.exp(2j * np.pi * rng.random(amplitude.shape))
+    w_hat[0, 0] = 0
+    w_hat[n // 2, :] = 0
+    w_hat[:, -1] = 0
+    w = np.fft.irfft2(w_hat, s=(n, n))
+    u, v = spectral.velocity_from_vorticity(w, cfg.domain_length)
+    return w * (cfg.init_rms_speed / np.sqrt(np.mean(u**2 + v**2)))
+
+
+def fluidsim_params(cfg: WindConfig, scale: float, workdir: str):
+    """fluidsim ``ns2d`` parameters of a run under similarity factor ``scale``."""
+    from fluidsim.solvers.ns2d.solver import Simul
+
+    params = Simul.create_default_params()
+    params.short_name_type_run = "windswarm"
+    params.output.sub_directory = os.path.basename(workdir)
+    params.output.HAS_TO_SAVE = False
+    params.output.ONLINE_PLOT_OK = False
+    params.output.periods_print.print_stdout = 0
+    params.oper.nx = params.oper.ny = cfg.sim_grid
+    params.oper.Lx = params.oper.Ly = cfg.domain_length
+    params.oper.coef_dealiasing = 2.0 / 3.0
+    k_dealias = params.oper.coef_dealiasing * np.pi * cfg.sim_grid / cfg.domain_length
+    params.nu_2 = scale * cfg.viscosity
+    params.nu_8 = scale * cfg.hyperviscosity_coef * cfg.max_speed / k_dealias**7
+    params.init_fields.type = "in_script"
+    params.forcing.enable = True
+    params.forcing.type = cfg.forcing_type
+    params.forcing.key_forced = "rot_fft"
+    params.forcing.nkmin_forcing = cfg.forcing_nkmin
+    params.forcing.nkmax_forcing = cfg.forcing_nkmax
+    params.forcing.forcing_rate = scale**3 * cfg.forcing_rate
+    params.forcing.tcrandom.time_correlation = cfg.forcing_time_correlation / scale
+    params.time_stepping.USE_CFL = False
+    params.time_stepping.deltat0 = cfg.frame_period / cfg.steps_per_frame
+    params.time_stepping.USE_T_END = False
+    params.time_stepping.it_end = 10**9
+    return params
+
+
+def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
+    """One fluidsim run; returns the stored-grid frames of the window and the run's max speed."""
+    workdir = tempfile.mkdtemp(prefix="windswarm-fluidsim-")
+    previous = os.environ.get("FLUIDSIM_PATH")
+    os.environ["FLUIDSIM_PATH"] = workdir
+    try:
+        import fluidsim  # noqa: F401  (reads FLUIDSIM_PATH at run creation)
+        from fluidsim.solvers.ns2d.solver import Simul
+
+        params = fluidsim_params(cfg, scale, workdir)
+        np.random.seed(seed)  # fluidsim's forcing draws its seeds from the global generator
+        sim = Simul(params)
+        rot0 = scale * initial_vorticity(cfg, seed, cfg.sim_grid)
+        sim.state.init_statespect_from(rot_fft=sim.oper.fft2(rot0))
+        stepping = sim.time_stepping
+        stepping.prepare_main_loop()
+
+        n_spin = int(round(cfg.spinup / cfg.frame_period))
+        n_total = n_spin + cfg.n_frames
+        frames, run_max = [], 0.0
+        started = wallclock.perf_counter()
+        for k in range(n_total):
+            if k and k % 100 == 0:
+                rate = k * cfg.frame_period / (wallclock.perf_counter() - started)
+                log.info(
+                    "seed %d: t = %.1f / %.1f s simulated, %.2f sim-s per wall-s, ETA %.0f s",
+                    seed, k * cfg.frame_period, (n_total - 1) * cfg.frame_period, rate,
+                    (n_total - k) * cfg.frame_period / rate,
+                )
+            if k > 0:
+                for _ in range(cfg.steps_per_frame):
+                    stepping.one_time_step()
+            rot = sim.oper.ifft2(sim.state.get_var("rot_fft"))
+            if not np.all(np.isfinite(rot)):
+                raise FloatingPointError(
+                    f"fluidsim run (seed {seed}, scale {scale:.4f}) blew up at t = {stepping.t:.2f} s;"
+                    " lower forcing_rate or raise steps_per_frame"
+                )
+            w = spectral.truncate(rot, cfg.store_grid)
+            u, v = spectral.velocity_from_vorticity(w, cfg.domain_length)
+            run_max = max(run_max, float(np.sqrt(u**2 + v**2).max()))
+            if k >= n_spin:
+                frames.append(w)
+        stepping.finalize_main_loop()
+        return {"vorticity": np.stack(frames), "run_max": run_max}
+    finally:
+        if previous is None:
+            os.environ.pop("FLUIDSIM_PATH", None)
+        else:
+            os.environ["FLUIDSIM_PATH"] = previous
+        shutil.rmtree(workdir, ignore_errors=True)
+
+
+def simulate_field(cfg: WindConfig, field_id: int, max_attempts: int = 4) -> FieldResult:
+    """Simulate field ``field_id`` of the dataset described by ``cfg``.
+
+    Returns
+    -------
+    FieldResult
+        u, v (m s-1), p (Pa, static pressure of the flow with rho = 1.184 kg m-3 and zero
+        spatial mean), vorticity (s-1) and Re(t) on the stored grid, for episode times
+        0 .. window + margin (s).
+    """
+    seed = cfg.field_seed(field_id)
+    start = wallclock.perf_counter()
+    scale = 1.0
+    for attempt in range(1, max_attempts + 1):
+        run = _run(cfg, seed, scale)
+        w = run["vorticity"]
+        u, v = spectral.velocity_from_vorticity(w, cfg.domain_length)
+        speed = np.sqrt(u**2 + v**2)
+        window_max = float(speed.max())
+        log.info(
+            "field %d attempt %d: scale %.4f, max speed %.2f m/s in the window, %.2f in the run",
+            field_id, attempt, scale, window_max, run["run_max"],
+        )
+        if window_max <= cfg.max_speed:
+            break
+        scale *= cfg.rescale_safety * cfg.max_speed / run["run_max"]
+    else:
+        raise RuntimeError(
+            f"field {field_id}: max speed {window_max:.2f} m/s still above {cfg.max_speed} m/s "
+            f"after {max_attempts} similarity rescalings"
+        )
+    p = spectral.pressure_from_velocity(u, v, cfg.domain_length, AIR_DENSITY)
+    mean_speed = speed.mean(axis=(-2, -1))
+    reynolds = AIR_DENSITY * mean_speed * cfg.domain_length / AIR_DYNAMIC_VISCOSITY
+    time = np.round(np.arange(cfg.n_frames) * cfg.frame_period, 10)
+    effective = replace(
+        cfg,
+        viscosity=scale * cfg.viscosity,
+        forcing_rate=scale**3 * cfg.forcing_rate,
+        forcing_time_correlation=cfg.forcing_time_correlation / scale,
+        init_rms_speed=scale * cfg.init_rms_speed,
+    )
+    f32 = np.float32
+    return FieldResult(
+        field_id=field_id,
+        seed=seed,
+        time=time,
+        u=u.astype(f32),
+        v=v.astype(f32),
+        p=p.astype(f32),
+        vorticity=w.astype(f32),
+        reynolds_number=reynolds.astype(f32),
+        scale=scale,
+        params=effective.__dict__.copy(),
+        wall_seconds=wallclock.perf_counter() - start,
+        attempts=attempt,
+    )

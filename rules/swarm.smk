@@ -1,0 +1,1 @@
+# ---- swarm: simulator figures (paper Fig. 1)

@@ -1,0 +1,66 @@
+# ---- wind: fluidsim runs -> CF netCDF files, index, checksums, figures
+
+
+rule generate_wind:
+    output:
+        nc=f"{WIND_DIR}/wind_{{id}}.nc",
+    params:
+        config=PROFILE,
+    log:
+        f"{RESULTS}/logs/generate_wind/{{id}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/generate_wind/{{id}}.tsv"
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    threads: 1
+    shell:
+        "OMP_NUM_THREADS=1 windswarm generate-wind --config {params.config} --id {wildcards.id}"
+        " --out {output.nc} > {log} 2>&1"
+
+
+rule index_wind:
+    input:
+        wind_files(),
+    output:
+        index=f"{WIND_DIR}/index.csv",
+        sums=f"{WIND_DIR}/SHA256SUMS",
+    log:
+        f"{RESULTS}/logs/index_wind.log",
+    shell:
+        "windswarm index-wind {input} --data-dir {WIND_DIR} > {log} 2>&1"
+
+
+rule verify_wind:
+    input:
+        wind_files(),
+        index=f"{WIND_DIR}/index.csv",
+    output:
+        f"{RESULTS}/wind_verified.txt",
+    log:
+        f"{RESULTS}/logs/verify_wind.log",
+    shell:
+        "windswarm verify {WIND_DIR} > {output} 2> {log}"
+
+
+rule plot_re_evolution:
+    input:
+        wind_files(),
+        index=f"{WIND_DIR}/index.csv",
+    output:
+        "figures/re_evolution.pdf",
+    log:
+        f"{RESULTS}/logs/plot_re_evolution.log",
+    shell:
+        "windswarm plot-re-evolution --data-dir {WIND_DIR} --out {output} > {log} 2>&1"
+
+
+rule plot_wind_snapshots:
+    input:
+        nc=f"{WIND_DIR}/wind_{TEST_IDS[0]}.nc",
+    output:
+        "figures/wind_snapshots.pdf",
+    log:
+        f"{RESULTS}/logs/plot_wind_snapshots.log",
+    shell:
+        "windswarm plot-wind-snapshots --wind {input.nc} --out {output} > {log} 2>&1"
