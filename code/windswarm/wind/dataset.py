@@ -185,7 +185,7 @@ def open_field(path_or_id: str | Path | int, data_dir: str | Path | None = None)
     missing = [v for v in DATA_VARIABLES if v not in ds.variables]
     if missing:
         ds.close()
-        raise WindFileError(f"{path}: missing variable(s) {', '.join(missing)}")
+        raise WindFileError(f"{path}: wrong variables: missing {', '.join(missing)}")
     return ds
 
 
@@ -336,5 +336,5 @@ def verify_directory(
                     if content_hash(ds) != row["content_hash"]:
                         problems.append(f"{path}: array contents differ from the index")
             except WindFileError as exc:
-                problems.append(str(exc).replace("missing variable", "wrong variables: missing"))
+                problems.append(str(exc))
     return problems

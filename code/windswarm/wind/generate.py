@@ -153,6 +153,9 @@ def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
                     " lower forcing_rate or raise steps_per_frame"
                 )
             w = spectral.truncate(rot, cfg.store_grid)
+            # a forced k = 0 mode (nkmin_forcing = 0) is a uniform vorticity that no periodic
+            # velocity carries; drop it so that the stored vorticity is the curl of u, v
+            w -= w.mean()
             u, v = spectral.velocity_from_vorticity(w, cfg.domain_length)
             run_max = max(run_max, float(np.sqrt(u**2 + v**2).max()))
             if k >= n_spin:

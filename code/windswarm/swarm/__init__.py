@@ -1,0 +1,75 @@
+"""Batched robot swarms in wind fields (:mod:`windswarm.swarm`)
+============================================================
+
+The simulator of the paper's Sec. II-III: E independent teams of n point-mass robots,
+each in a wind field of a split, with the paper's sensors, state and reward, and the
+classical compensation controllers.
+
+Interface (what the training code relies on)::
+
+    env = SwarmEnv(cfg: SwarmConfig, winds: WindBank, num_envs: int, seed: int)
+    obs = env.reset()                                   # Observation
+    obs, reward, done, info = env.step(compensation)    # compensation: (E, n, 2), N,
+                                                        # clipped to +-env.force_bound
+    obs.features   # (E, n, F) float32: s_i = e || v || p (F = 7; 9 with the previous f_c)
+    obs.neighbors  # (E, n, k) long, nearest first, no self loops
+    obs.rel_pos    # (E, n, k, 2) float32, r_j - r_i from measured positions, m
+    obs.positions  # (E, n, 2) float32, measured, m
+    reward         # (E, n) float32, -||beta (.) e||_1 per robot
+    done           # bool: all environments run in lockstep for episode_steps steps;
+                   # reset() starts new episodes, redrawing fields and placements
+    env.obs_dim, env.n, env.k, env.num_envs, env.force_bound (N, per axis), env.cfg
+
+Extras beyond that contract: ``SwarmEnv(..., first_env=i)`` runs environment ``i`` of a
+larger batch alone; ``env.reset(fields)`` fixes the field of each environment;
+``obs.tracking_error`` (r_d - r measured, m); ``info`` holds the ``tracking``,
+``compensation`` and ``drag`` forces of the step (E, n, 2), N. Every random number comes
+from per-environment ``torch.Generator`` streams seeded from ``(seed, environment id)``.
+
+.. autosummary::
+
+   config        SwarmConfig, its validation and the noise presets
+   dynamics      drag and the explicit-Euler substeps
+   formation     lattices, placement and desired trajectories
+   graph         the kNN graph
+   sensors       noise streams and the pressure models
+   env           SwarmEnv and Observation
+   controllers   tracking only, disturbance observer, integral (PID), oracle
+   rollout       run an episode, record it as an xarray Dataset
+   winds         the WindBank of a dataset split
+   commands      ``windswarm rollout``
+"""
+
+from windswarm.swarm.config import NOISE_PRESETS, SwarmConfig
+from windswarm.swarm.controllers import (
+    CompensationController,
+    DisturbanceObserver,
+    IntegralController,
+    Oracle,
+    TrackingOnly,
+    make_controller,
+)
+from windswarm.swarm.env import Observation, SwarmEnv
+from windswarm.swarm.graph import knn
+from windswarm.swarm.rollout import rollout
+from windswarm.swarm.winds import load_wind_split
+
+__all__ = [
+    # configuration
+    "SwarmConfig",
+    "NOISE_PRESETS",
+    # environment
+    "SwarmEnv",
+    "Observation",
+    "knn",
+    "load_wind_split",
+    # controllers
+    "CompensationController",
+    "TrackingOnly",
+    "DisturbanceObserver",
+    "IntegralController",
+    "Oracle",
+    "make_controller",
+    # records
+    "rollout",
+]

@@ -1,0 +1,64 @@
+"""The ``windswarm rollout`` command (:mod:`windswarm.swarm.commands`)
+==================================================================
+
+``windswarm rollout --config config/default.yaml --controller observer --noise code
+--split test --episodes 20 --out results/rollout/observer.nc`` runs a classical
+controller for ``--episodes`` episodes (in one batch; episode ``i`` on field
+``i mod F`` of the split) and writes the record of :func:`windswarm.swarm.rollout`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import torch
+
+from windswarm.config import load_config, section
+from windswarm.swarm.config import CONTROLLERS, NOISE_PRESETS, SwarmConfig
+from windswarm.swarm.controllers import make_controller
+from windswarm.swarm.env import SwarmEnv
+from windswarm.swarm.rollout import rollout as run_rollout
+from windswarm.swarm.winds import SPLITS, load_wind_split
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="windswarm rollout", description=__doc__.split("\n")[3])
+    p.add_argument("--config", required=True, help="profile YAML (its swarm section is used)")
+    p.add_argument("--out", required=True, type=Path, help="netCDF file to write")
+    p.add_argument("--controller", choices=CONTROLLERS, help="override swarm.controller")
+    p.add_argument("--noise", choices=tuple(NOISE_PRESETS), help="override the sensor noise")
+    p.add_argument("--split", choices=SPLITS, default="test", help="wind split (default test)")
+    p.add_argument("--episodes", type=int, default=20, help="episodes (default 20)")
+    p.add_argument("--data-dir", type=Path, default=Path("wind_data"), help="wind dataset")
+    p.add_argument("--seed", type=int, help="override the profile's seed")
+    return p
+
+
+def rollout(argv: list[str]) -> int:
+    """Entry point of ``windswarm rollout``; returns the exit code."""
+    args = _parser().parse_args(argv)
+    config = load_config(args.config)
+    cfg = section(config, "swarm", SwarmConfig)
+    if args.controller:
+        cfg = dataclasses.replace(cfg, controller=args.controller)
+    if args.noise:
+        cfg = cfg.with_noise(args.noise)
+    device = config.get("device", "cpu")
+    if device == "cuda" and not torch.cuda.is_available():
+        device = "cpu"
+    seed = config.get("seed", 0) if args.seed is None else args.seed
+
+    winds = load_wind_split(args.data_dir, args.split, device=device)
+    env = SwarmEnv(cfg, winds, num_envs=args.episodes, seed=seed)
+    fields = torch.arange(args.episodes) % winds.num_fields
+    ds = run_rollout(env, make_controller(cfg), fields=fields)
+    ds.attrs.update(profile=config.get("profile", ""), seed=seed, split=args.split)
+
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    ds.to_netcdf(args.out, engine="h5netcdf")
+    err = ds["position_error"].mean(("episode", "robot"))
+    marks = ", ".join(f"{t:.0f} s: {err.sel(time=t, method='nearest'):.3f}" for t in range(0, 61, 10))
+    print(f"{cfg.controller}: mean position error {float(err.mean()):.4f} m ({marks}) -> {args.out}")
+    return 0

@@ -1,0 +1,359 @@
+"""The batched swarm environment (:mod:`windswarm.swarm.env`)
+==========================================================
+
+``E`` independent environments of ``n`` robots each, stepped in lockstep on torch
+tensors. One control step of length ``dt``:
+
+1. the robot holds ``u = u_tt + f_c`` over the step: the tracking force computed from
+   the measured state at the step's start plus the compensation, clipped per axis to
+   ``force_bound``;
+2. the dynamics advance ``substeps`` explicit-Euler substeps (:mod:`.dynamics`); the
+   drag is that of the wind sampled at the robot's position and the step's start time,
+   held over the step (``drag_update="step"``), or re-sampled every substep;
+3. the wind and pressure are sampled at the new positions and time, the sensors add
+   noise, and the state and reward follow the paper's equations:
+
+   x_sim[t] = A x~[t-1] + B u_tt[t-1],  e = x_sim[t] - x~[t],  s_i = e || v~ || p~,
+   r_i = -|| beta (.) e_i ||_1,
+
+   where ``x~`` is the measured state, ``A = [[1, dt], [0, 1]]`` and ``B = [[0], [dt/m]]``
+   (per axis). The tracking force is in newtons, ``u_tt = m (Kp (r_d - r~) + Kd (v_d - v~)
+   + a_d)`` with the gains in acceleration units, so that ``B u_tt`` is a velocity.
+
+Noise-free, with the drag held, this gives exactly
+
+   e_r = -(c_N dt^2 / m) (u_tt + f_c + f_drag),    e_v = -(dt / m) (f_c + f_drag),
+
+with ``c_N = (N - 1) / (2 N)`` (``prediction="substep"`` drops the ``u_tt`` term by
+predicting with the same substeps). With the drag re-sampled at substeps ``j = 0..N-1``
+(``h = dt / N``): ``e_v = -(h / m) (N f_c + sum_j f_j)`` and
+``e_r = -(h^2 / m) (N (N - 1) / 2 (u_tt + f_c) + sum_j (N - 1 - j) f_j)``.
+
+The simulator state is float64; observations and rewards are float32.
+
+.. autosummary::
+
+   SwarmEnv      the environment
+   Observation   what the robots see: features, measured positions and the kNN graph
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import torch
+
+from windswarm.swarm.config import SwarmConfig
+from windswarm.swarm.dynamics import drag_force, euler_held, euler_substep, held_position_factor
+from windswarm.swarm.formation import Targets, lattice
+from windswarm.swarm.graph import knn
+from windswarm.swarm.sensors import NoiseStream, pressure
+from windswarm.wind.sampler import WindBank
+
+EPISODE_STREAM, NOISE_STREAM = 0, 1  # independent random streams of each environment
+
+
+@dataclass
+class Observation:
+    """What the robots see after a reset or a step.
+
+    Attributes
+    ----------
+    features : Tensor, shape (E, n, F), float32
+        ``s_i = e || v~ || p~`` (F = 7): e = (e_x, e_y) in m and (e_vx, e_vy) in m/s,
+        the measured velocity (m/s) and pressure (Pa); with ``state_prev_compensation``
+        the previous compensation force (N) is appended (F = 9).
+    positions : Tensor, shape (E, n, 2), float32
+        Measured positions, m.
+    tracking_error : Tensor, shape (E, n, 2), float32
+        ``r_d - r~``, m: what the tracking controller sees; not part of ``s_i``.
+    k : int
+        Neighbours per robot.
+    """
+
+    features: torch.Tensor
+    positions: torch.Tensor
+    tracking_error: torch.Tensor
+    k: int = field(repr=False)
+
+    @cached_property
+    def _graph(self) -> tuple[torch.Tensor, torch.Tensor]:
+        # built on first use: controllers that ignore the graph do not pay for it
+        return knn(self.positions, self.k)
+
+    @property
+    def neighbors(self) -> torch.Tensor:
+        """LongTensor (E, n, k): the k robots nearest to each robot, nearest first."""
+        return self._graph[0]
+
+    @property
+    def rel_pos(self) -> torch.Tensor:
+        """Tensor (E, n, k, 2): ``r_j - r_i`` from measured positions, m."""
+        return self._graph[1]
+
+
+def env_generators(seed: int, env_ids: range, stream: int) -> list[torch.Generator]:
+    """One CPU generator per environment, seeded from (seed, environment id, stream)."""
+    gens = []
+    for env_id in env_ids:
+        state = np.random.SeedSequence([seed, env_id, stream]).generate_state(1, np.uint64)[0]
+        gens.append(torch.Generator().manual_seed(int(state)))
+    return gens
+
+
+class SwarmEnv:
+    """E robot teams in wind fields, stepped in lockstep.
+
+    Parameters
+    ----------
+    cfg : SwarmConfig
+        Simulator, sensor, state and reward settings.
+    winds : WindBank
+        The fields to draw from (one split); the simulation runs on its device. Its
+        window must cover episode time ``[0, episode_steps * dt]`` s.
+    num_envs : int
+        Number E of environments.
+    seed : int
+        Root seed. Environment ``i`` draws from streams seeded by ``(seed, first_env + i)``,
+        so its episodes do not depend on the other environments of the batch.
+    first_env : int, optional
+        Global id of environment 0; ``SwarmEnv(cfg, winds, 1, seed, first_env=i)`` runs
+        exactly environment ``i`` of a larger batch.
+
+    Attributes
+    ----------
+    n, k, num_envs, obs_dim : int
+        Robots per team, neighbours per robot (``min(cfg.k, n - 1)``), environments,
+        features per robot.
+    force_bound : float
+        Per-axis bound of the compensation force, N.
+    field_index : LongTensor, shape (E,)
+        Field of each environment in ``winds`` for the current episode.
+    position, velocity : Tensor, shape (E, n, 2)
+        True state, m and m/s (privileged: for recording and the oracle).
+    wind, drag : Tensor, shape (E, n, 2)
+        Wind at the robots (m/s) and its drag on them (N) at the current state; ``drag``
+        is what the next step applies with ``drag_update="step"`` (privileged).
+    targets : Targets
+        Desired trajectories of the current episode.
+    """
+
+    def __init__(
+        self, cfg: SwarmConfig, winds: WindBank, num_envs: int, seed: int, first_env: int = 0
+    ) -> None:
+        if num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs}: must be >= 1")
+        horizon = cfg.episode_steps * cfg.dt
+        if winds.t0 > 0 or winds.t_end < horizon - 1e-9:
+            raise ValueError(
+                f"the wind window [{winds.t0:g}, {winds.t_end:g}] s does not cover an episode "
+                f"[0, {horizon:g}] s ({cfg.episode_steps} steps of {cfg.dt:g} s)"
+            )
+        self.extent = (cfg.side - 1) * cfg.spacing
+        if self.extent > min(winds.lx, winds.ly):
+            raise ValueError(
+                f"a {cfg.side} x {cfg.side} lattice of spacing {cfg.spacing} m spans "
+                f"{self.extent:g} m and does not fit in the {winds.lx:g} x {winds.ly:g} m domain"
+            )
+        self.cfg, self.winds, self.num_envs = cfg, winds, num_envs
+        self.n, self.k = cfg.n, min(cfg.k, cfg.n - 1)
+        self.obs_dim = 9 if cfg.state_prev_compensation else 7
+        self.force_bound = cfg.force_bound
+        self.device = winds.device
+        env_ids = range(first_env, first_env + num_envs)
+        self._episode_gens = env_generators(seed, env_ids, EPISODE_STREAM)
+        std = (cfg.noise_position, cfg.noise_velocity, cfg.noise_pressure)
+        noise_gens = env_generators(seed, env_ids, NOISE_STREAM)
+        self._noise = NoiseStream(noise_gens, cfg.n, std, self.device)
+        self._lattice = lattice(cfg.side, cfg.spacing).to(self.device)  # (n, 2)
+        self._beta = torch.tensor(cfg.reward_weights, dtype=torch.float64, device=self.device)
+        # the position prediction's weight of u_tt: 0 in eq. sim, c_N dt^2 / m with substeps
+        self._b_pos = 0.0
+        if cfg.prediction == "substep":
+            self._b_pos = held_position_factor(cfg.substeps) * cfg.dt**2 / cfg.mass
+        self._step: int | None = None
+
+    # ------------------------------------------------------------------ episode
+
+    def reset(self, fields: torch.Tensor | None = None) -> Observation:
+        """Start new episodes: draw fields and formation placements, place the robots.
+
+        Parameters
+        ----------
+        fields : LongTensor, shape (E,), optional
+            Field of each environment (indices into ``winds``) instead of random draws.
+            The random draws are made either way, so later episodes do not change.
+
+        Returns
+        -------
+        Observation
+            With ``e = 0`` (no previous step).
+        """
+        cfg, E = self.cfg, self.num_envs
+        # per environment, in this order: its field, then the corner (2) and angle (1)
+        draws = [
+            (
+                torch.randint(self.winds.num_fields, (1,), generator=g),
+                torch.rand(3, generator=g, dtype=torch.float64),
+            )
+            for g in self._episode_gens
+        ]
+        field_index = torch.cat([f for f, _ in draws])
+        if fields is not None:
+            field_index = torch.as_tensor(fields, dtype=torch.long).reshape(-1)
+            if field_index.shape != (E,) or not (
+                0 <= int(field_index.min()) and int(field_index.max()) < self.winds.num_fields
+            ):
+                raise ValueError(
+                    f"fields must be {E} indices in [0, {self.winds.num_fields}), got {fields}"
+                )
+        self.field_index = field_index.to(self.device)
+        u = torch.stack([d for _, d in draws])  # (E, 3) uniforms
+        room = torch.tensor([self.winds.lx, self.winds.ly], dtype=torch.float64) - self.extent
+        corner = (u[:, :2] * room).to(self.device)  # (E, 2) m
+        start = corner[:, None, :] + self._lattice  # (E, n, 2)
+        angles = (2 * math.pi * u[:, 2]).tolist()
+        self.targets = Targets(
+            start, cfg.target, cfg.target_speed, cfg.target_radius, angles, cfg.dt, cfg.episode_steps
+        )
+        self._step = 0
+        r_d, v_d, _ = self.targets.at(0)
+        self.position = r_d.clone()  # (E, n, 2) m, true
+        self.velocity = v_d.expand(E, self.n, 2).clone()  # (E, n, 2) m/s, true
+        self._compensation = torch.zeros_like(self.position)
+        self._noise.restart()
+        self._sense()
+        return self._observe(torch.zeros(E, self.n, 4, dtype=torch.float64, device=self.device))
+
+    def step(
+        self, compensation: torch.Tensor
+    ) -> tuple[Observation, torch.Tensor, bool, dict[str, torch.Tensor]]:
+        """Advance one control step.
+
+        Parameters
+        ----------
+        compensation : Tensor, shape (E, n, 2)
+            Compensation force f_c, N; clipped per axis to ``±force_bound``.
+
+        Returns
+        -------
+        obs : Observation
+        reward : Tensor, shape (E, n), float32
+            ``-|| beta (.) e ||_1`` per robot (``-|| beta (.) e ||_2`` with ``reward_norm="l2"``).
+        done : bool
+            True after ``episode_steps`` steps (all environments run in lockstep).
+        info : dict of Tensor, shape (E, n, 2), N
+            Forces over the step: ``tracking`` (u_tt), ``compensation`` (clipped f_c) and
+            ``drag`` (the true drag; its mean over the substeps with ``drag_update="substep"``).
+        """
+        cfg = self.cfg
+        if self._step is None or self._step >= cfg.episode_steps:
+            raise RuntimeError("step() called before reset() or after the episode ended")
+        if compensation.shape != self.position.shape:
+            raise ValueError(
+                f"compensation must have shape {tuple(self.position.shape)} (E, n, 2), "
+                f"got {tuple(compensation.shape)}"
+            )
+        f_c = compensation.detach().to(self.position).clamp(-self.force_bound, self.force_bound)
+        u = self._u_tt + f_c  # (E, n, 2) N, held over the step
+        if cfg.drag_update == "step":
+            f_drag = self.drag
+            a = (u + f_drag) / cfg.mass
+            self.position, self.velocity = euler_held(
+                self.position, self.velocity, a, cfg.dt, cfg.substeps
+            )
+        else:
+            f_drag = self._integrate_substeps(u)
+
+        measured_prev, u_tt_prev = self._measured, self._u_tt
+        self._step += 1
+        self._compensation = f_c
+        self._sense()
+
+        r_prev, v_prev = measured_prev[..., :2], measured_prev[..., 2:]
+        x_sim = torch.cat(
+            [
+                r_prev + cfg.dt * v_prev + self._b_pos * u_tt_prev,
+                v_prev + (cfg.dt / cfg.mass) * u_tt_prev,
+            ],
+            dim=-1,
+        )  # (E, n, 4) eq. sim
+        e = x_sim - self._measured[..., :4]  # (E, n, 4) eq. displacement_vector
+        weighted = (self._beta * e).unbind(-1)
+        if cfg.reward_norm == "l1":
+            norm = weighted[0].abs() + weighted[1].abs() + weighted[2].abs() + weighted[3].abs()
+        else:
+            norm = torch.sqrt(
+                weighted[0] ** 2 + weighted[1] ** 2 + weighted[2] ** 2 + weighted[3] ** 2
+            )
+        info = {"tracking": u_tt_prev, "compensation": f_c, "drag": f_drag}
+        done = self._step == cfg.episode_steps
+        return self._observe(e), (-norm).float(), done, info
+
+    # ------------------------------------------------------------------ privileged views
+
+    @property
+    def time(self) -> float:
+        """Episode time of the current state, s."""
+        return (self._step or 0) * self.cfg.dt
+
+    @property
+    def target_position(self) -> torch.Tensor:
+        """r_d at the current step, (E, n, 2), m."""
+        return self.targets.at(self._step)[0]
+
+    @property
+    def target_velocity(self) -> torch.Tensor:
+        """v_d at the current step, (E, n, 2), m/s."""
+        return self.targets.at(self._step)[1].expand(-1, self.n, -1)
+
+    # ------------------------------------------------------------------ internals
+
+    def _integrate_substeps(self, u: torch.Tensor) -> torch.Tensor:
+        # drag re-evaluated at every substep; returns its mean over the step (N)
+        cfg = self.cfg
+        h = cfg.dt / cfg.substeps
+        f_sum = torch.zeros_like(u)
+        for j in range(cfg.substeps):
+            if j == 0:
+                f_j = self.drag  # sampled at the step's start by _sense()
+            else:
+                t_j = (self._step + j / cfg.substeps) * cfg.dt
+                wind = self.winds.sample(self.field_index, t_j, self.position)[..., :2]
+                f_j = drag_force(wind.to(u) - self.velocity, cfg.drag_factor)
+            f_sum = f_sum + f_j
+            a = (u + f_j) / cfg.mass
+            self.position, self.velocity = euler_substep(self.position, self.velocity, a, h)
+        return f_sum / cfg.substeps
+
+    def _sense(self) -> None:
+        # wind at the true state, the drag the next step will feel, the noisy
+        # measurements and the tracking force computed from them
+        cfg = self.cfg
+        sample = self.winds.sample(self.field_index, self.time, self.position).to(self.position)
+        self.wind = sample[..., :2]  # (E, n, 2) m/s
+        rel_wind = self.wind - self.velocity
+        self.drag = drag_force(rel_wind, cfg.drag_factor)  # (E, n, 2) N
+        p = pressure(cfg.pressure_model, sample[..., 2], rel_wind, cfg.air_density)
+        measured = torch.cat([self.position, self.velocity, p[..., None]], dim=-1)  # (E, n, 5)
+        noise = self._noise.draw()
+        self._measured = measured if noise is None else measured + noise
+        r_d, v_d, a_d = self.targets.at(self._step)
+        self._tracking_error = r_d - self._measured[..., :2]
+        self._u_tt = cfg.mass * (
+            cfg.kp * self._tracking_error + cfg.kd * (v_d - self._measured[..., 2:4]) + a_d
+        )  # (E, n, 2) N, eq. u_tt
+
+    def _observe(self, e: torch.Tensor) -> Observation:
+        parts = [e, self._measured[..., 2:5]]  # e || v~ || p~
+        if self.cfg.state_prev_compensation:
+            parts.append(self._compensation)
+        return Observation(
+            features=torch.cat(parts, dim=-1).float(),
+            positions=self._measured[..., :2].float(),
+            tracking_error=self._tracking_error.float(),
+            k=self.k,
+        )

@@ -1,0 +1,129 @@
+"""Progress lines, training curves and finiteness checks (:mod:`windswarm.training.progress`)
+==========================================================================================
+
+.. autosummary::
+
+   Progress        rate (transitions/s, updates/s, node-samples/s) and ETA lines
+   CurveWriter     the training-curve CSV, one row per log interval
+   check_finite    stop with an error naming the tensor and the step
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from pathlib import Path
+
+import torch
+
+COLUMNS = (
+    "global_step",
+    "episodes",
+    "charts/episode_return",
+    "charts/eval_position_error",
+    "losses/qf_loss",
+    "losses/qf1_loss",
+    "losses/qf2_loss",
+    "losses/qf1_values",
+    "losses/actor_loss",
+    "losses/alpha",
+    "losses/alpha_loss",
+    "charts/sps",
+    "charts/updates_per_s",
+    "charts/node_samples_per_s",
+)
+
+
+def check_finite(name: str, tensor: torch.Tensor, step: int) -> None:
+    """Raise ``FloatingPointError`` naming ``name`` and ``step`` if ``tensor`` has NaN or inf."""
+    if not bool(torch.isfinite(tensor).all()):
+        bad = tensor[~torch.isfinite(tensor)]
+        raise FloatingPointError(
+            f"non-finite {name} at global step {step}: {bad.numel()} value(s), "
+            f"first {bad.flatten()[0].item()}; training stopped"
+        )
+
+
+class Progress:
+    """Measures rates since the (re)start and prints one line per log interval.
+
+    Parameters
+    ----------
+    total : int
+        Transitions of the whole run.
+    start_step : int
+        Transitions already done (resume).
+    n, batch_size : int
+        Robots per graph and graphs per update: node-samples per update = n * batch_size.
+    log : callable
+        Where lines go (``print`` to stderr in the CLI).
+    """
+
+    def __init__(self, total: int, start_step: int, n: int, batch_size: int, log) -> None:
+        self.total, self.n, self.batch_size, self.log = total, n, batch_size, log
+        self.t0, self.step0, self.updates0 = time.perf_counter(), start_step, None
+
+    def rates(self, step: int, updates: int) -> dict[str, float]:
+        """Transitions/s, updates/s and node-samples/s since the start of this process."""
+        if self.updates0 is None:
+            self.updates0 = 0
+        elapsed = max(time.perf_counter() - self.t0, 1e-9)
+        ups = (updates - self.updates0) / elapsed
+        return {"charts/sps": (step - self.step0) / elapsed, "charts/updates_per_s": ups,
+                "charts/node_samples_per_s": ups * self.batch_size * self.n}
+
+    def line(self, step: int, episodes: int, row: dict[str, float]) -> None:
+        sps = row.get("charts/sps", 0.0)
+        eta = (self.total - step) / sps if sps > 0 else math.inf
+        parts = [f"step {step}/{self.total} ({100 * step / self.total:.1f}%)", f"ep {episodes}"]
+        for key, fmt in (("charts/episode_return", ".3g"), ("charts/eval_position_error", ".3f"),
+                         ("losses/qf_loss", ".3g"), ("losses/actor_loss", ".3g"),
+                         ("losses/alpha", ".3g")):
+            if key in row:
+                parts.append(f"{key.split('/')[1]} {row[key]:{fmt}}")
+        parts.append(f"{sps:.0f} steps/s, {row.get('charts/updates_per_s', 0):.1f} upd/s, "
+                     f"{row.get('charts/node_samples_per_s', 0) / 1e3:.1f}k node-samples/s")
+        parts.append(f"ETA {_duration(eta)}")
+        self.log(" | ".join(parts))
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    s = int(seconds)
+    return f"{s // 3600}h{s % 3600 // 60:02d}m{s % 60:02d}s" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+
+
+class CurveWriter:
+    """Append rows to a training-curve CSV; on resume, rows past the saved step are dropped.
+
+    Parameters
+    ----------
+    path : path
+        The CSV, ``results/train/{model}__seed{seed}.csv``.
+    truncate_after : int
+        Keep only existing rows with ``global_step <= truncate_after`` (0: start afresh).
+    """
+
+    def __init__(self, path: str | Path, truncate_after: int = 0) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        kept: list[dict[str, str]] = []
+        if truncate_after > 0 and self.path.is_file():
+            with self.path.open(newline="") as f:
+                kept = [r for r in csv.DictReader(f) if int(r["global_step"]) <= truncate_after]
+        self._file = self.path.open("w", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS, restval="")
+        self._writer.writeheader()
+        self._writer.writerows(kept)
+        self._file.flush()
+
+    def write(self, step: int, episodes: int, row: dict[str, float]) -> None:
+        out = {"global_step": step, "episodes": episodes}
+        out.update({key: f"{value:.6g}" for key, value in row.items() if key in COLUMNS})
+        self._writer.writerow(out)
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
