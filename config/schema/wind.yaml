@@ -45,7 +45,7 @@ properties:
   margin:
     type: number
     description: Extra stored time after the window for time interpolation, s.
-    default: 0.25
+    default: 0.5
     minimum: 0
   frame_period:
     type: number

@@ -58,7 +58,8 @@ def rollout(argv: list[str]) -> int:
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
     ds.to_netcdf(args.out, engine="h5netcdf")
-    err = ds["position_error"].mean(("episode", "robot"))
-    marks = ", ".join(f"{t:.0f} s: {err.sel(time=t, method='nearest'):.3f}" for t in range(0, 61, 10))
-    print(f"{cfg.controller}: mean position error {float(err.mean()):.4f} m ({marks}) -> {args.out}")
+    err = ds["position_error"].mean(("episode", "robot"))  # (time,) m
+    marks = [f"{t} s {float(err.sel(time=t, method='nearest')):.3f}" for t in range(0, 61, 10)]
+    print(f"{cfg.controller}: mean position error {float(err.mean()):.4f} m; " + ", ".join(marks))
+    print(f"wrote {args.out}")
     return 0

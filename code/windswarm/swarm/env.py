@@ -216,9 +216,7 @@ class SwarmEnv:
         corner = (u[:, :2] * room).to(self.device)  # (E, 2) m
         start = corner[:, None, :] + self._lattice  # (E, n, 2)
         angles = (2 * math.pi * u[:, 2]).tolist()
-        self.targets = Targets(
-            start, cfg.target, cfg.target_speed, cfg.target_radius, angles, cfg.dt, cfg.episode_steps
-        )
+        self.targets = Targets(start, angles, cfg)
         self._step = 0
         r_d, v_d, _ = self.targets.at(0)
         self.position = r_d.clone()  # (E, n, 2) m, true

@@ -28,6 +28,8 @@ import math
 
 import torch
 
+from windswarm.swarm.config import SwarmConfig
+
 
 def lattice(side: int, spacing: float, dtype: torch.dtype = torch.float64) -> torch.Tensor:
     """Offsets of an ``side x side`` lattice from its lower-left robot.
@@ -49,35 +51,20 @@ class Targets:
     ----------
     start : Tensor, shape (E, n, 2)
         Lattice positions at t = 0, m.
-    kind : {"station", "line", "circle"}
-        Trajectory type.
-    speed : float
-        Formation speed for ``line`` and ``circle``, m/s.
-    radius : float
-        Path radius for ``circle``, m.
     angles : sequence of float, length E
         Heading (``line``) or start phase (``circle``) of each environment, rad.
-    dt : float
-        Control step, s.
-    steps : int
-        Episode length; the tables hold steps 0 .. steps.
+    cfg : SwarmConfig
+        Gives ``target``, ``target_speed`` (m/s), ``target_radius`` (m), ``dt`` (s) and
+        ``episode_steps``; the tables hold steps 0 .. episode_steps.
     """
 
-    def __init__(
-        self,
-        start: torch.Tensor,
-        kind: str,
-        speed: float,
-        radius: float,
-        angles: list[float],
-        dt: float,
-        steps: int,
-    ) -> None:
+    def __init__(self, start: torch.Tensor, angles: list[float], cfg: SwarmConfig) -> None:
         self.start = start
-        tau = torch.arange(steps + 1, dtype=start.dtype) * dt  # (T+1,) s
+        tau = torch.arange(cfg.episode_steps + 1, dtype=start.dtype) * cfg.dt  # (T+1,) s
         # one table per environment, each from the same ops on a (T+1,) tensor, so an
         # environment's targets are bitwise the same whatever batch it runs in
-        rows = [self._table(kind, speed, radius, a, tau) for a in angles]
+        args = (cfg.target, cfg.target_speed, cfg.target_radius)
+        rows = [self._table(*args, angle, tau) for angle in angles]
         table = torch.stack(rows).to(start.device)  # (E, T+1, 3, 2)
         self.offset, self.velocity, self.acceleration = table.unbind(dim=2)  # (E, T+1, 2)
 
