@@ -136,19 +136,20 @@ class WindBank:
         ix1 = (ix0 + 1).remainder(self.nx)
         iy1 = (iy0 + 1).remainder(self.ny)
 
-        frame = (field_index.to(xy.device).long() * self.num_frames + k0).unsqueeze(1)  # (E, 1)
+        # one gather of the 8 corners (2 frames x 4 nodes), then one weighted sum
+        frame = (field_index.to(xy.device).long() * self.num_frames + k0).view(E, 1, 1)
         plane = self.ny * self.nx
-        out = torch.zeros(E, n, 3, dtype=self.data.dtype, device=xy.device)
-        for dk, w_t in ((0, 1.0 - wt), (1, wt)):
-            base = (frame + dk) * plane
-            c00 = self._flat[base + iy0 * self.nx + ix0]
-            c01 = self._flat[base + iy0 * self.nx + ix1]
-            c10 = self._flat[base + iy1 * self.nx + ix0]
-            c11 = self._flat[base + iy1 * self.nx + ix1]
-            bottom = c00 + wx * (c01 - c00)
-            top = c10 + wx * (c11 - c10)
-            out = out + w_t * (bottom + wy * (top - bottom))
-        return out
+        frames = torch.cat([frame, frame + 1], dim=2) * plane  # (E, 1, 2)
+        rows = torch.stack([iy0, iy0, iy1, iy1], -1) * self.nx  # (E, n, 4)
+        cols = torch.stack([ix0, ix1, ix0, ix1], -1)
+        nodes = rows + cols  # (E, n, 4)
+        flat = (frames.unsqueeze(-1) + nodes.unsqueeze(2)).reshape(E, n * 8)  # (E, n*8)
+        corners = self._flat[flat].view(E, n, 8, 3)
+        wx, wy = wx.squeeze(-1), wy.squeeze(-1)
+        w_space = torch.stack([(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy], -1)
+        wt = wt.view(E, 1, 1)
+        weights = torch.cat([(1 - wt) * w_space, wt * w_space], dim=-1)  # (E, n, 8)
+        return torch.einsum("enc,encv->env", weights.to(corners.dtype), corners)
 
 
 class WindField:
