@@ -6,8 +6,6 @@
 
 
 include: "rules/common.smk"
-
-
 # ---- stages: wind -> swarm -> training -> evaluation -> figures
 include: "rules/wind.smk"
 include: "rules/swarm.smk"

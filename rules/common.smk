@@ -8,7 +8,11 @@ from windswarm.wind.config import WindConfig
 # The profile is config/default.yaml unless --configfile names another; it is validated
 # against config/schema/ before any rule is planned, so a mistyped key stops here.
 if config:
-    PROFILE = str(workflow.overwrite_configfiles[-1]) if workflow.overwrite_configfiles else ""
+    PROFILE = (
+        str(workflow.overwrite_configfiles[-1])
+        if workflow.overwrite_configfiles
+        else ""
+    )
     config = validate_config(dict(config), source=PROFILE or "--config")
 else:
     PROFILE = str(CONFIG_DIR.relative_to(Path.cwd()) / "default.yaml")

@@ -4,16 +4,16 @@
 rule generate_wind:
     output:
         nc=f"{WIND_DIR}/wind_{{id}}.nc",
-    params:
-        config=PROFILE,
     log:
         f"{RESULTS}/logs/generate_wind/{{id}}.log",
     benchmark:
         f"{RESULTS}/benchmarks/generate_wind/{{id}}.tsv"
+    threads: 1
     resources:
         mem_mb=2000,
         runtime=30,
-    threads: 1
+    params:
+        config=PROFILE,
     shell:
         "OMP_NUM_THREADS=1 windswarm generate-wind --config {params.config} --id {wildcards.id}"
         " --out {output.nc} > {log} 2>&1"
@@ -64,3 +64,11 @@ rule plot_wind_snapshots:
         f"{RESULTS}/logs/plot_wind_snapshots.log",
     shell:
         "windswarm plot-wind-snapshots --wind {input.nc} --out {output} > {log} 2>&1"
+
+
+rule wind_stage:
+    input:
+        f"{WIND_DIR}/index.csv",
+        f"{RESULTS}/wind_verified.txt",
+        "figures/re_evolution.pdf",
+        "figures/wind_snapshots.pdf",

@@ -32,9 +32,11 @@ def test_zero_wind_tracking_only_holds_the_formation_exactly():
     assert torch.equal(env.position, start) and obs.features[..., :4].abs().max() == 0
 
 
-def test_zero_wind_tracking_follows_a_line_and_a_circle():
+def test_without_drag_tracking_follows_a_line_and_a_circle():
+    # a moving robot feels the drag of still air, so switch the drag off (C_d = 0) to
+    # check the tracking law and its feed-forward acceleration alone
     for target, tol in (("line", 1e-9), ("circle", 1e-3)):
-        cfg = dataclasses.replace(QUIET, episode_steps=300, target=target)
+        cfg = dataclasses.replace(QUIET, episode_steps=300, target=target, drag_coefficient=0.0)
         env = SwarmEnv(cfg, uniform_bank(0, 0), 2, seed=2)
         env.reset()
         start = env.position.clone()
@@ -166,7 +168,9 @@ def test_clipping_and_the_previous_compensation_feature():
     f = torch.full((2, 25, 2), 100.0)
     f[..., 1] = -0.5
     obs, _, _, info = env.step(f)
-    assert torch.equal(info["compensation"][..., 0], torch.full((2, 25), env.force_bound))
+    assert torch.equal(
+        info["compensation"][..., 0], torch.full((2, 25), env.force_bound, dtype=torch.float64)
+    )
     assert torch.equal(info["compensation"][..., 1], torch.full((2, 25), -0.5, dtype=torch.float64))
     assert torch.equal(obs.features[..., 7:], info["compensation"].float())
 

@@ -134,8 +134,9 @@ def test_cf_compliance_checker_reports_no_errors(small_wind_dir, tmp_path):
     checker = shutil.which("cchecker.py")
     if checker:
         cmd = [checker]
-    subprocess.run(cmd + ["--test", "cf:1.11", "-f", "json", "-o", str(report),
-                          str(field_path(0, small_wind_dir))], check=False, timeout=300)  # fmt: skip
+    target = str(field_path(0, small_wind_dir))
+    args = ["--test", "cf:1.11", "-f", "json", "-o", str(report), target]
+    subprocess.run(cmd + args, check=False, timeout=300)
     result = json.loads(report.read_text())["cf:1.11"]
     errors = [p for p in result["high_priorities"] if p["value"][0] < p["value"][1]]
     assert result["high_count"] == 0, errors

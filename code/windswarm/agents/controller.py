@@ -87,8 +87,13 @@ class LearnedController(CompensationController):
         Source of the samples when not deterministic.
     """
 
-    def __init__(self, actor: Actor, model: str, deterministic: bool = True,
-                 generator: torch.Generator | None = None) -> None:
+    def __init__(
+        self,
+        actor: Actor,
+        model: str,
+        deterministic: bool = True,
+        generator: torch.Generator | None = None,
+    ) -> None:
         self.actor, self.io = actor.eval(), AgentIO(model)
         self.name = model
         self.deterministic, self.generator = deterministic, generator

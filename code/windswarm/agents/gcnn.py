@@ -162,7 +162,8 @@ class GCNNEncoder(nn.Module):
         super().__init__()
         widths = (in_dim, *hidden)
         self.layers = nn.ModuleList(
-            GraphConv(a, b, use_relpos, aggregation) for a, b in zip(widths, widths[1:])
+            GraphConv(a, b, use_relpos, aggregation)
+            for a, b in zip(widths, widths[1:], strict=False)
         )
         self.out_dim = widths[-1]
 

@@ -24,7 +24,7 @@ def mlp(in_dim: int, hidden: tuple[int, ...], out_dim: int | None = None) -> nn.
     With ``out_dim`` the last layer is linear (no activation), as the paper's decoders.
     """
     layers: list[nn.Module] = []
-    for a, b in zip((in_dim, *hidden), hidden):
+    for a, b in zip((in_dim, *hidden), hidden, strict=False):
         layers += [nn.Linear(a, b), nn.ReLU(inplace=True)]
     if out_dim is not None:
         layers.append(nn.Linear(hidden[-1] if hidden else in_dim, out_dim))

@@ -62,7 +62,7 @@ class Normalizer(nn.Module):
 
 
 def squashed_gaussian_log_prob(x: Tensor, mean: Tensor, log_std: Tensor) -> Tensor:
-    """``log pi(tanh(x))`` of a diagonal Gaussian pushed through ``tanh``, summed over the last axis.
+    """``log pi(tanh(x))`` of a diagonal Gaussian pushed through ``tanh``.
 
     ``log N(x; mean, std) - log(1 - tanh(x)^2)``, the Jacobian term in the stable form
     ``2 (log 2 - x - softplus(-2 x))`` (Haarnoja et al. 2018, appendix C).

@@ -129,12 +129,14 @@ def _encoder(arch: dict[str, Any], in_dim: int) -> nn.Module:
 
 def build_actor(arch: dict[str, Any]) -> Actor:
     """The actor of an :func:`architecture` dict."""
-    return Actor(_encoder(arch, arch["obs_dim"]), arch["obs_dim"], arch["action_dim"],
-                 tuple(arch["decoder"]))
+    return Actor(
+        _encoder(arch, arch["obs_dim"]), arch["obs_dim"], arch["action_dim"], tuple(arch["decoder"])
+    )
 
 
 def build_critic(arch: dict[str, Any]) -> SoftQNetwork:
     """One critic of an :func:`architecture` dict (call twice for the twin critics)."""
     in_dim = arch["obs_dim"] + arch["action_dim"]
-    return SoftQNetwork(_encoder(arch, in_dim), arch["obs_dim"], arch["action_dim"],
-                        tuple(arch["decoder"]))
+    return SoftQNetwork(
+        _encoder(arch, in_dim), arch["obs_dim"], arch["action_dim"], tuple(arch["decoder"])
+    )

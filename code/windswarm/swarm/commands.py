@@ -57,7 +57,7 @@ def rollout(argv: list[str]) -> int:
     ds.attrs.update(profile=config.get("profile", ""), seed=seed, split=args.split)
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    ds.to_netcdf(args.out, engine="h5netcdf")
+    ds.to_netcdf(args.out, engine="netcdf4")
     err = ds["position_error"].mean(("episode", "robot"))  # (time,) m
     marks = [f"{t} s {float(err.sel(time=t, method='nearest')):.3f}" for t in range(0, 61, 10)]
     print(f"{cfg.controller}: mean position error {float(err.mean()):.4f} m; " + ", ".join(marks))

@@ -163,11 +163,8 @@ class SwarmEnv:
         self.obs_dim = 9 if cfg.state_prev_compensation else 7
         self.force_bound = cfg.force_bound
         self.device = winds.device
-        env_ids = range(first_env, first_env + num_envs)
-        self._episode_gens = env_generators(seed, env_ids, EPISODE_STREAM)
-        std = (cfg.noise_position, cfg.noise_velocity, cfg.noise_pressure)
-        noise_gens = env_generators(seed, env_ids, NOISE_STREAM)
-        self._noise = NoiseStream(noise_gens, cfg.n, std, self.device)
+        self._env_ids = range(first_env, first_env + num_envs)
+        self._seed(seed)
         self._lattice = lattice(cfg.side, cfg.spacing).to(self.device)  # (n, 2)
         self._beta = torch.tensor(cfg.reward_weights, dtype=torch.float64, device=self.device)
         # the position prediction's weight of u_tt: 0 in eq. sim, c_N dt^2 / m with substeps
@@ -178,7 +175,7 @@ class SwarmEnv:
 
     # ------------------------------------------------------------------ episode
 
-    def reset(self, fields: torch.Tensor | None = None) -> Observation:
+    def reset(self, fields: torch.Tensor | None = None, seed: int | None = None) -> Observation:
         """Start new episodes: draw fields and formation placements, place the robots.
 
         Parameters
@@ -186,6 +183,9 @@ class SwarmEnv:
         fields : LongTensor, shape (E,), optional
             Field of each environment (indices into ``winds``) instead of random draws.
             The random draws are made either way, so later episodes do not change.
+        seed : int, optional
+            Reseed every stream first, as ``SwarmEnv(..., seed=seed)`` would (for
+            evaluations that must see the same episodes whatever ran before).
 
         Returns
         -------
@@ -193,6 +193,8 @@ class SwarmEnv:
             With ``e = 0`` (no previous step).
         """
         cfg, E = self.cfg, self.num_envs
+        if seed is not None:
+            self._seed(seed)
         # per environment, in this order: its field, then the corner (2) and angle (1)
         draws = [
             (
@@ -243,9 +245,11 @@ class SwarmEnv:
             ``-|| beta (.) e ||_1`` per robot (``-|| beta (.) e ||_2`` with ``reward_norm="l2"``).
         done : bool
             True after ``episode_steps`` steps (all environments run in lockstep).
-        info : dict of Tensor, shape (E, n, 2), N
-            Forces over the step: ``tracking`` (u_tt), ``compensation`` (clipped f_c) and
-            ``drag`` (the true drag; its mean over the substeps with ``drag_update="substep"``).
+        info : dict of Tensor
+            Forces over the step, (E, n, 2) in N: ``tracking`` (u_tt), ``compensation``
+            (clipped f_c) and ``drag`` (the true drag; its mean over the substeps with
+            ``drag_update="substep"``); and ``position_error``, (E, n) in m, the true
+            ``||r_d - r||`` after the step.
         """
         cfg = self.cfg
         if self._step is None or self._step >= cfg.episode_steps:
@@ -271,7 +275,7 @@ class SwarmEnv:
         self._compensation = f_c
         self._sense()
 
-        r_prev, v_prev = measured_prev[..., :2], measured_prev[..., 2:]
+        r_prev, v_prev = measured_prev[..., :2], measured_prev[..., 2:4]
         x_sim = torch.cat(
             [
                 r_prev + cfg.dt * v_prev + self._b_pos * u_tt_prev,
@@ -287,7 +291,13 @@ class SwarmEnv:
             norm = torch.sqrt(
                 weighted[0] ** 2 + weighted[1] ** 2 + weighted[2] ** 2 + weighted[3] ** 2
             )
-        info = {"tracking": u_tt_prev, "compensation": f_c, "drag": f_drag}
+        r_err = self.target_position - self.position
+        info = {
+            "tracking": u_tt_prev,
+            "compensation": f_c,
+            "drag": f_drag,
+            "position_error": torch.sqrt(r_err[..., 0] ** 2 + r_err[..., 1] ** 2),
+        }
         done = self._step == cfg.episode_steps
         return self._observe(e), (-norm).float(), done, info
 
@@ -309,6 +319,13 @@ class SwarmEnv:
         return self.targets.at(self._step)[1].expand(-1, self.n, -1)
 
     # ------------------------------------------------------------------ internals
+
+    def _seed(self, seed: int) -> None:
+        cfg = self.cfg
+        self._episode_gens = env_generators(seed, self._env_ids, EPISODE_STREAM)
+        std = (cfg.noise_position, cfg.noise_velocity, cfg.noise_pressure)
+        noise_gens = env_generators(seed, self._env_ids, NOISE_STREAM)
+        self._noise = NoiseStream(noise_gens, cfg.n, std, self.device)
 
     def _integrate_substeps(self, u: torch.Tensor) -> torch.Tensor:
         # drag re-evaluated at every substep; returns its mean over the step (N)

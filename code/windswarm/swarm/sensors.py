@@ -63,10 +63,10 @@ class NoiseStream:
             return None
         if self._next == CHUNK_STEPS:
             chunk = [
-                torch.randn(CHUNK_STEPS, self.n, 5, generator=g, dtype=torch.float64)
+                torch.randn(CHUNK_STEPS, self.n, 5, generator=g)  # float32: 5x faster
                 for g in self.generators
             ]
-            self._buffer = torch.stack(chunk, dim=1).to(self.device) * self.std  # (C, E, n, 5)
+            self._buffer = torch.stack(chunk, dim=1).to(self.device, torch.float64) * self.std
             self._next = 0
         out = self._buffer[self._next]
         self._next += 1

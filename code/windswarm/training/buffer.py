@@ -42,11 +42,26 @@ class ReplayBuffer:
     device : torch.device or str
     """
 
-    FIELDS = ("obs", "neighbors", "rel_sum", "actions", "rewards",
-              "next_obs", "next_neighbors", "next_rel_sum")
+    FIELDS = (
+        "obs",
+        "neighbors",
+        "rel_sum",
+        "actions",
+        "rewards",
+        "next_obs",
+        "next_neighbors",
+        "next_rel_sum",
+    )
 
-    def __init__(self, capacity: int, n: int, k: int, obs_dim: int, action_dim: int = 2,
-                 device: str | torch.device = "cpu") -> None:
+    def __init__(
+        self,
+        capacity: int,
+        n: int,
+        k: int,
+        obs_dim: int,
+        action_dim: int = 2,
+        device: str | torch.device = "cpu",
+    ) -> None:
         self.capacity, self.n, self.k = int(capacity), n, k
         index_dtype = torch.uint8 if n <= 256 else torch.int16
         shapes = {
@@ -57,8 +72,10 @@ class ReplayBuffer:
             "rewards": ((n,), torch.float32),
         }
         shapes.update({f"next_{key}": shapes[key] for key in ("obs", "neighbors", "rel_sum")})
-        self.data = {key: torch.empty(self.capacity, *shape, dtype=dtype, device=device)
-                     for key, (shape, dtype) in shapes.items()}
+        self.data = {
+            key: torch.empty(self.capacity, *shape, dtype=dtype, device=device)
+            for key, (shape, dtype) in shapes.items()
+        }
         self.pos, self.size = 0, 0
 
     def __len__(self) -> int:
@@ -92,8 +109,11 @@ class ReplayBuffer:
 
     def state_dict(self) -> dict:
         """The filled part only, for resuming."""
-        return {"pos": self.pos, "size": self.size,
-                "data": {key: value[: self.size].clone() for key, value in self.data.items()}}
+        return {
+            "pos": self.pos,
+            "size": self.size,
+            "data": {key: value[: self.size].clone() for key, value in self.data.items()},
+        }
 
     def load_state_dict(self, state: dict) -> None:
         self.pos, self.size = int(state["pos"]), int(state["size"])

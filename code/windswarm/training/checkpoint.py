@@ -73,10 +73,21 @@ def sha256_file(path: str | Path) -> str | None:
 def git_commit(root: Path = PROJECT_ROOT) -> str:
     """``git rev-parse HEAD`` of the project, ``+dirty`` if the tree has changes, else "unknown"."""
     try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
-                              text=True, check=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=root, capture_output=True, text=True, timeout=10).stdout
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            check=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout
         return head + ("+dirty" if dirty.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -133,13 +144,24 @@ def save_checkpoint(
         sha256 of the written ``.pt``.
     """
     path = Path(path)
-    payload = {"format": FORMAT, "arch": arch, "global_step": int(global_step),
-               "complete": bool(complete), "state": state}
+    payload = {
+        "format": FORMAT,
+        "arch": arch,
+        "global_step": int(global_step),
+        "complete": bool(complete),
+        "state": state,
+    }
     save_torch(path, payload)
     digest = sha256_file(path)
-    sidecar = {"checkpoint": path.name, "format": FORMAT, "arch": arch,
-               "global_step": int(global_step), "complete": bool(complete),
-               "weights_sha256": digest, **meta}
+    sidecar = {
+        "checkpoint": path.name,
+        "format": FORMAT,
+        "arch": arch,
+        "global_step": int(global_step),
+        "complete": bool(complete),
+        "weights_sha256": digest,
+        **meta,
+    }
     text = json.dumps(sidecar, indent=2, sort_keys=True, default=str) + "\n"
     _atomic_write(sidecar_path(path), lambda f: f.write(text.encode()))
     return digest
@@ -148,8 +170,11 @@ def save_checkpoint(
 def architecture_diff(found: dict[str, Any], expected: dict[str, Any]) -> list[str]:
     """Human-readable differences ``key: found X, expected Y``."""
     keys = sorted(set(found) | set(expected))
-    return [f"{k}: checkpoint has {found.get(k)!r}, expected {expected.get(k)!r}"
-            for k in keys if found.get(k) != expected.get(k)]
+    return [
+        f"{k}: checkpoint has {found.get(k)!r}, expected {expected.get(k)!r}"
+        for k in keys
+        if found.get(k) != expected.get(k)
+    ]
 
 
 def load_checkpoint(path: str | Path, arch: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -183,6 +208,35 @@ def load_checkpoint(path: str | Path, arch: dict[str, Any] | None = None) -> dic
             f"match the requested model {arch.get('name')!r}:\n  {diff}"
         )
     return payload
+
+
+def training_state(nets: dict[str, Any], optimizers: dict[str, Any]) -> dict[str, Any]:
+    """State dicts of named modules and optimisers, in one flat dict."""
+    state = {name: module.state_dict() for name, module in nets.items()}
+    state.update({name: opt.state_dict() for name, opt in optimizers.items()})
+    return state
+
+
+def load_training_state(
+    path: str | Path, arch: dict[str, Any], nets: dict[str, Any], optimizers: dict[str, Any]
+) -> tuple[dict[str, Any], float]:
+    """Load a resumable checkpoint into ``nets`` and ``optimizers`` (in place).
+
+    Returns
+    -------
+    state : dict
+        The whole saved state (RNG states, counters, ...).
+    wall_time_s : float
+        Training wall time before the save, from the sidecar (0 if unknown), s.
+    """
+    state = load_checkpoint(path, arch)["state"]
+    for name, obj in {**nets, **optimizers}.items():
+        obj.load_state_dict(state[name])
+    try:
+        wall = float(json.loads(sidecar_path(path).read_text())["wall_time_s"])
+    except (OSError, KeyError, ValueError):
+        wall = 0.0
+    return state, wall
 
 
 def load_actor(path: str | Path, arch: dict[str, Any] | None = None):

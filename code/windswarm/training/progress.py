@@ -70,20 +70,29 @@ class Progress:
             self.updates0 = 0
         elapsed = max(time.perf_counter() - self.t0, 1e-9)
         ups = (updates - self.updates0) / elapsed
-        return {"charts/sps": (step - self.step0) / elapsed, "charts/updates_per_s": ups,
-                "charts/node_samples_per_s": ups * self.batch_size * self.n}
+        return {
+            "charts/sps": (step - self.step0) / elapsed,
+            "charts/updates_per_s": ups,
+            "charts/node_samples_per_s": ups * self.batch_size * self.n,
+        }
 
     def line(self, step: int, episodes: int, row: dict[str, float]) -> None:
         sps = row.get("charts/sps", 0.0)
         eta = (self.total - step) / sps if sps > 0 else math.inf
         parts = [f"step {step}/{self.total} ({100 * step / self.total:.1f}%)", f"ep {episodes}"]
-        for key, fmt in (("charts/episode_return", ".3g"), ("charts/eval_position_error", ".3f"),
-                         ("losses/qf_loss", ".3g"), ("losses/actor_loss", ".3g"),
-                         ("losses/alpha", ".3g")):
+        for key, fmt in (
+            ("charts/episode_return", ".3g"),
+            ("charts/eval_position_error", ".3f"),
+            ("losses/qf_loss", ".3g"),
+            ("losses/actor_loss", ".3g"),
+            ("losses/alpha", ".3g"),
+        ):
             if key in row:
                 parts.append(f"{key.split('/')[1]} {row[key]:{fmt}}")
-        parts.append(f"{sps:.0f} steps/s, {row.get('charts/updates_per_s', 0):.1f} upd/s, "
-                     f"{row.get('charts/node_samples_per_s', 0) / 1e3:.1f}k node-samples/s")
+        parts.append(
+            f"{sps:.0f} steps/s, {row.get('charts/updates_per_s', 0):.1f} upd/s, "
+            f"{row.get('charts/node_samples_per_s', 0) / 1e3:.1f}k node-samples/s"
+        )
         parts.append(f"ETA {_duration(eta)}")
         self.log(" | ".join(parts))
 
@@ -92,7 +101,9 @@ def _duration(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "?"
     s = int(seconds)
-    return f"{s // 3600}h{s % 3600 // 60:02d}m{s % 60:02d}s" if s >= 3600 else f"{s // 60}m{s % 60:02d}s"
+    if s >= 3600:
+        return f"{s // 3600}h{s % 3600 // 60:02d}m{s % 60:02d}s"
+    return f"{s // 60}m{s % 60:02d}s"
 
 
 class CurveWriter:

@@ -14,19 +14,24 @@ from __future__ import annotations
 import copy
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import torch
 import torch.nn.functional as F
 
-from windswarm.agents.controller import agent_input, to_compensation
-from windswarm.agents.gcnn import make_graph
+from windswarm.agents.controller import AgentIO
+from windswarm.agents.gcnn import AGGREGATIONS, make_graph
 from windswarm.agents.registry import architecture, build_actor, build_critic, get_spec
+from windswarm.swarm.config import SwarmConfig
+from windswarm.swarm.env import SwarmEnv
 from windswarm.training import checkpoint as ckpt
+from windswarm.training import heldout
 from windswarm.training.buffer import ReplayBuffer
 from windswarm.training.progress import CurveWriter, Progress, check_finite
+from windswarm.wind.sampler import WindBank
 
 
 @dataclass
@@ -88,9 +93,12 @@ class SACConfig:
     eval_split: str = "test"
     """Wind split of the held-out evaluation (curves only; never used for selection)."""
 
-
-class EnvFactory(Protocol):
-    def __call__(self, split: str, num_envs: int, seed: int, swarm_cfg: Any) -> Any: ...
+    def __post_init__(self) -> None:
+        if self.aggregation not in AGGREGATIONS:
+            raise ValueError(f"train.aggregation = {self.aggregation!r}: choose {AGGREGATIONS}")
+        for name in ("total_timesteps", "num_envs", "buffer_size", "eval_envs", "log_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"train.{name} = {getattr(self, name)}: must be >= 1")
 
 
 def run_name(model: str, seed: int) -> str:
@@ -98,48 +106,45 @@ def run_name(model: str, seed: int) -> str:
     return f"{model}__seed{seed}"
 
 
-@torch.no_grad()
-def evaluate(actor, env, spec, seed: int) -> float:
-    """Mean position error (m) of the deterministic policy over one episode of ``env``."""
-    obs, errors = env.reset(seed=seed), []
-    controller = spec_controller(spec, env)
-    for _ in range(env.cfg.episode_steps):
-        x = agent_input(obs, controller, env)
-        graph = make_graph(obs.neighbors, env.n, rel_pos=obs.rel_pos)
-        mean_action = torch.tanh(actor(x, graph)[0])
-        obs, _, done, info = env.step(to_compensation(mean_action, x, controller, env))
-        errors.append(info["position_error"].mean())
-        if done:
-            break
-    return float(torch.stack(errors).mean())
+def train(
+    cfg: SACConfig,
+    model: str,
+    swarm_cfg: SwarmConfig,
+    out: str | Path,
+    winds: Callable[[str], WindBank],
+    curves: str | Path,
+    meta: dict[str, Any] | None = None,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Train ``model`` with SAC; write ``out`` (+ JSON sidecar) and the curve CSV ``curves``.
 
-
-def spec_controller(spec, env):
-    """The classical controller a residual model adds to (None for the others)."""
-    from windswarm.agents.controller import make_base_controller
-
-    return make_base_controller(spec, env)
-
-
-def train(cfg: SACConfig, model: str, swarm_cfg: Any, out: str | Path, make_env: EnvFactory,
-          curves: str | Path, meta: dict[str, Any] | None = None, log=print) -> dict[str, Any]:
-    """Train ``model`` with SAC; write ``out`` (+ sidecar) and the curve CSV ``curves``.
-
-    Resumes from ``out``'s ``.resume.pt`` if one exists. Returns the final sidecar fields.
+    ``model`` names :data:`windswarm.agents.registry.MODELS`; ``swarm_cfg``'s
+    previous-compensation switch is set from it. ``winds(split)`` returns the
+    :class:`WindBank` of ``"train"`` or ``cfg.eval_split``. ``meta`` goes to the sidecar,
+    ``log`` receives the progress lines. Periodic saves go beside ``out`` and are resumed
+    from. Returns ``global_step``, ``updates``, ``wall_time_s`` and ``weights_sha256``;
+    raises ``FloatingPointError`` naming the tensor and step if anything turns NaN or inf.
     """
-    # PLUMBING: seeding, threads, environments
+    # TRY NOT TO MODIFY: seeding, threads, environments
     spec = get_spec(model)
     if cfg.num_threads > 0:
         torch.set_num_threads(cfg.num_threads)
-    device = torch.device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
     swarm_cfg = replace(swarm_cfg, state_prev_compensation=spec.prev_compensation)
     torch.manual_seed(cfg.seed)
-    rng = torch.Generator(device=device).manual_seed(cfg.seed)
-    envs = make_env("train", cfg.num_envs, cfg.seed, swarm_cfg)
-    eval_env = make_env(cfg.eval_split, cfg.eval_envs, cfg.seed + 1, swarm_cfg) if cfg.eval_every else None
-    controller = spec_controller(spec, envs)
-    n, E = envs.n, cfg.num_envs
+    rng = torch.Generator().manual_seed(cfg.seed)
+    train_winds = winds("train")
+    eval_winds = winds(cfg.eval_split) if cfg.eval_every > 0 else None
+    device = train_winds.device
+    n, E = swarm_cfg.n, cfg.num_envs
     batch_size = cfg.batch_size or 1024 // math.isqrt(n)
+    agent_io = AgentIO(spec)
+
+    def make_envs(episode: int) -> SwarmEnv:
+        # episode j runs environment ids [j E, (j + 1) E): fresh, seeded streams every
+        # episode, so a run resumed at an episode boundary needs no simulator state
+        return SwarmEnv(swarm_cfg, train_winds, E, cfg.seed, first_env=episode * E)
+
+    envs = make_envs(0)
 
     # ALGO LOGIC: networks, optimisers, temperature
     arch = architecture(model, envs.obs_dim, cfg.aggregation)
@@ -152,75 +157,101 @@ def train(cfg: SACConfig, model: str, swarm_cfg: Any, out: str | Path, make_env:
     log_alpha = torch.tensor(math.log(cfg.alpha), device=device, requires_grad=cfg.autotune)
     a_optimizer = torch.optim.Adam([log_alpha], lr=cfg.q_lr)
     alpha = log_alpha.exp().item()
-    nets = {"actor": actor, "qf1": qf1, "qf2": qf2, "qf1_target": qf1_target,
-            "qf2_target": qf2_target}
-    optimizers = {"q_optimizer": q_optimizer, "actor_optimizer": actor_optimizer,
-                  "a_optimizer": a_optimizer}
+    nets = dict(actor=actor, qf1=qf1, qf2=qf2, qf1_target=qf1_target, qf2_target=qf2_target)
+    optimizers = dict(
+        q_optimizer=q_optimizer, actor_optimizer=actor_optimizer, a_optimizer=a_optimizer
+    )
     rb = ReplayBuffer(cfg.buffer_size, n, envs.k, arch["obs_dim"], arch["action_dim"], device)
 
     # PLUMBING: resume from the last periodic save
-    c = {"global_step": 0, "updates": 0, "episodes": 0, "update_budget": 0.0, "wall_time": 0.0,
-         "last_save": 0, "last_eval": 0, "next_log": cfg.log_every, "fitted": False}
+    c = dict(
+        global_step=0,
+        updates=0,
+        episodes=0,
+        update_budget=0.0,
+        last_save=0,
+        last_eval=0,
+        next_log=cfg.log_every,
+        fitted=False,
+    )  # counters, saved with the state
     resume_path, replay_path = ckpt.resume_paths(out)
+    wall_time_before = 0.0
     if resume_path.exists():
-        payload = ckpt.load_checkpoint(resume_path, arch)
-        state = payload["state"]
-        for name, module in nets.items():
-            module.load_state_dict(state[name])
-        for name, opt in optimizers.items():
-            opt.load_state_dict(state[name])
+        state, wall_time_before = ckpt.load_training_state(resume_path, arch, nets, optimizers)
         with torch.no_grad():
             log_alpha.copy_(state["log_alpha"])
         alpha = log_alpha.exp().item()
         rng.set_state(state["rng"])
         torch.set_rng_state(state["torch_rng"])
-        envs.set_rng_state(state["env_rng"])
         rb.load_state_dict(torch.load(replay_path, map_location=device, weights_only=False))
         c.update(state["counters"])
+        envs = make_envs(c["episodes"])
         log(f"resumed {resume_path} at global step {c['global_step']}")
     curve_writer = CurveWriter(curves, truncate_after=c["global_step"])
     progress = Progress(cfg.total_timesteps, c["global_step"], n, batch_size, log)
-    t_start = time.perf_counter() - c["wall_time"]
+    t_start = time.perf_counter() - wall_time_before
 
-    def save(path: Path, complete: bool) -> str:
-        c["wall_time"] = time.perf_counter() - t_start
-        state = {name: module.state_dict() for name, module in nets.items()}
-        state.update({name: opt.state_dict() for name, opt in optimizers.items()})
-        state.update(log_alpha=log_alpha.detach().clone(), rng=rng.get_state(),
-                     torch_rng=torch.get_rng_state(), env_rng=envs.get_rng_state(),
-                     counters=dict(c))
-        meta_all = {"model": model, "run_name": run_name(model, cfg.seed), "train": asdict(cfg),
-                    "swarm": asdict(swarm_cfg), "git_commit": ckpt.git_commit(),
-                    "wall_time_s": round(c["wall_time"], 3), "updates": c["updates"],
-                    **(meta or {})}
-        return ckpt.save_checkpoint(path, arch=arch, state=state, global_step=c["global_step"],
-                                    complete=complete, meta=meta_all)
+    def save(path: Path, complete: bool, row: dict[str, float] | None = None) -> str:
+        wall_time = time.perf_counter() - t_start
+        state = ckpt.training_state(nets, optimizers)
+        state.update(
+            log_alpha=log_alpha.detach().clone(),
+            rng=rng.get_state(),
+            torch_rng=torch.get_rng_state(),
+            counters={**c, "row": row or {}},
+        )
+        meta_all = {
+            "model": model,
+            "run_name": run_name(model, cfg.seed),
+            "train": asdict(cfg),
+            "swarm": asdict(swarm_cfg),
+            "git_commit": ckpt.git_commit(),
+            "wall_time_s": round(wall_time, 3),
+            "updates": c["updates"],
+            **(meta or {}),
+        }
+        return ckpt.save_checkpoint(
+            path,
+            arch=arch,
+            state=state,
+            global_step=c["global_step"],
+            complete=complete,
+            meta=meta_all,
+        )
 
     # TRY NOT TO MODIFY: start the game
     obs = envs.reset()
+    agent_io.reset(envs)
+    x = agent_io.inputs(obs)  # (E, n, F) network input
     episode_return = torch.zeros(E, n, device=device)
-    row: dict[str, float] = {}
+    row: dict[str, float] = dict(c.pop("row", {}))
     while c["global_step"] < cfg.total_timesteps:
         # ALGO LOGIC: put action logic here
-        x = agent_input(obs, controller, envs)  # (E, n, F)
-        graph = make_graph(obs.neighbors, n, rel_pos=obs.rel_pos)
         if c["global_step"] < cfg.learning_starts:
-            actions = torch.rand(E, n, 2, generator=rng, device=device) * 2 - 1  # unit box
+            actions = torch.rand(E, n, 2, generator=rng).to(device) * 2 - 1  # unit box
         else:
             with torch.no_grad():
-                actions, _, _ = actor.get_action(x, graph, rng)
+                graph = make_graph(obs.neighbors, n, rel_pos=obs.rel_pos)
+                actions, _, _ = actor.get_action(x, graph, rng)  # (E, n, 2)
 
         # TRY NOT TO MODIFY: execute the game and log data.
-        next_obs, rewards, done, info = envs.step(to_compensation(actions, x, controller, envs))
+        next_obs, rewards, done, _ = envs.step(agent_io.compensation(actions))
+        next_x = agent_io.inputs(next_obs)
         check_finite("reward from the simulator", rewards, c["global_step"])
-        next_x = agent_input(next_obs, controller, envs)
-        check_finite("next observation features", next_x, c["global_step"])
+        check_finite("observation features from the simulator", next_x, c["global_step"])
         episode_return += rewards
         # no terminal states: the 60 s episode end is a time limit, so targets always bootstrap
-        rb.add(obs=x, neighbors=obs.neighbors, rel_sum=obs.rel_pos.sum(2), actions=actions,
-               rewards=rewards, next_obs=next_x, next_neighbors=next_obs.neighbors,
-               next_rel_sum=next_obs.rel_pos.sum(2))
-        obs = next_obs
+        rb.add(
+            obs=x,
+            neighbors=obs.neighbors,
+            rel_sum=obs.rel_pos.sum(2),
+            actions=actions,
+            rewards=rewards,
+            next_obs=next_x,
+            next_neighbors=next_obs.neighbors,
+            next_rel_sum=next_obs.rel_pos.sum(2),
+        )
+        obs, x = next_obs, next_x
         c["global_step"] += E
 
         # ALGO LOGIC: training.
@@ -237,11 +268,13 @@ def train(cfg: SACConfig, model: str, swarm_cfg: Any, out: str | Path, make_env:
             data = rb.sample(batch_size, rng)
             with torch.no_grad():
                 next_state_actions, next_state_log_pi, _ = actor.get_action(
-                    data.next_obs, data.next_graph, rng)
+                    data.next_obs, data.next_graph, rng
+                )
                 qf1_next_target = qf1_target(data.next_obs, next_state_actions, data.next_graph)
                 qf2_next_target = qf2_target(data.next_obs, next_state_actions, data.next_graph)
-                min_qf_next_target = torch.min(qf1_next_target, qf2_next_target) \
-                    - alpha * next_state_log_pi  # (B, n)
+                min_qf_next_target = (
+                    torch.min(qf1_next_target, qf2_next_target) - alpha * next_state_log_pi
+                )  # (B, n)
                 next_q_value = data.rewards + cfg.gamma * min_qf_next_target  # (B, n)
 
             qf1_a_values = qf1(data.obs, data.actions, data.graph)  # (B, n)
@@ -282,20 +315,31 @@ def train(cfg: SACConfig, model: str, swarm_cfg: Any, out: str | Path, make_env:
             # update the target networks
             if c["updates"] % cfg.target_network_frequency == 0:
                 with torch.no_grad():
-                    for net, target in ((qf1, qf1_target), (qf2, qf2_target)):
-                        for param, target_param in zip(net.parameters(), target.parameters()):
-                            target_param.lerp_(param, cfg.tau)
-            row.update({"losses/qf1_values": qf1_a_values.mean().item(),
-                        "losses/qf1_loss": qf1_loss.item(), "losses/qf2_loss": qf2_loss.item(),
-                        "losses/qf_loss": qf_loss.item() / 2.0, "losses/alpha": alpha})
+                    for param, target_param in zip(
+                        [*qf1.parameters(), *qf2.parameters()],
+                        [*qf1_target.parameters(), *qf2_target.parameters()],
+                        strict=True,
+                    ):
+                        target_param.lerp_(param, cfg.tau)  # tau p + (1 - tau) p_target
+            row.update(
+                {
+                    "losses/qf1_values": qf1_a_values.mean().item(),
+                    "losses/qf1_loss": qf1_loss.item(),
+                    "losses/qf2_loss": qf2_loss.item(),
+                    "losses/qf_loss": qf_loss.item() / 2.0,
+                    "losses/alpha": alpha,
+                }
+            )
 
         # PLUMBING: episode end, evaluation, logging, checkpoints
         if done:
             c["episodes"] += 1
             row["charts/episode_return"] = episode_return.mean().item()  # per robot, summed
             episode_return.zero_()
-            if eval_env is not None and c["global_step"] - c["last_eval"] >= cfg.eval_every:
-                row["charts/eval_position_error"] = evaluate(actor, eval_env, spec, cfg.seed + 1)
+            if eval_winds is not None and c["global_step"] - c["last_eval"] >= cfg.eval_every:
+                row["charts/eval_position_error"] = heldout.position_error(
+                    actor, model, swarm_cfg, eval_winds, cfg.eval_envs, cfg.seed + 1
+                )
                 c["last_eval"] = c["global_step"]
         if c["global_step"] >= c["next_log"] or c["global_step"] >= cfg.total_timesteps:
             c["next_log"] += cfg.log_every
@@ -303,21 +347,29 @@ def train(cfg: SACConfig, model: str, swarm_cfg: Any, out: str | Path, make_env:
             curve_writer.write(c["global_step"], c["episodes"], row)
             progress.line(c["global_step"], c["episodes"], row)
             row = {key: value for key, value in row.items() if key.startswith("losses/")}
-        if done:
-            obs = envs.reset()
-            finished = c["global_step"] >= cfg.total_timesteps
-            if not finished and c["global_step"] - c["last_save"] >= cfg.checkpoint_every:
+        if done and c["global_step"] < cfg.total_timesteps:
+            if c["global_step"] - c["last_save"] >= cfg.checkpoint_every:
                 c["last_save"] = c["global_step"]
-                save(resume_path, complete=False)
+                save(resume_path, complete=False, row=row)
                 ckpt.save_torch(replay_path, rb.state_dict())
                 log(f"saved {resume_path} at global step {c['global_step']}")
+            envs = make_envs(c["episodes"])
+            obs = envs.reset()
+            agent_io.reset(envs)
+            x = agent_io.inputs(obs)
 
     digest = save(Path(out), complete=True)
-    resume_path.unlink(missing_ok=True)
-    ckpt.sidecar_path(resume_path).unlink(missing_ok=True)
-    replay_path.unlink(missing_ok=True)
+    for path in (resume_path, ckpt.sidecar_path(resume_path), replay_path):
+        path.unlink(missing_ok=True)
     curve_writer.close()
-    log(f"wrote {out} (sha256 {digest[:12]}) after {c['global_step']} transitions, "
-        f"{c['updates']} updates, {c['wall_time']:.0f} s")
-    return {"global_step": c["global_step"], "updates": c["updates"],
-            "wall_time_s": c["wall_time"], "weights_sha256": digest}
+    wall_time = time.perf_counter() - t_start
+    log(
+        f"wrote {out} (sha256 {digest[:12]}) after {c['global_step']} transitions, "
+        f"{c['updates']} updates, {wall_time:.0f} s"
+    )
+    return {
+        "global_step": c["global_step"],
+        "updates": c["updates"],
+        "wall_time_s": wall_time,
+        "weights_sha256": digest,
+    }

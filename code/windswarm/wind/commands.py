@@ -35,7 +35,11 @@ def generate_wind(argv: list[str]) -> int:
     write_field(result, cfg, args.out)
     logging.getLogger("windswarm").info(
         "wrote %s: seed %d, scale %.4f, %d attempt(s), %.1f s wall",
-        args.out, result.seed, result.scale, result.attempts, result.wall_seconds,
+        args.out,
+        result.seed,
+        result.scale,
+        result.attempts,
+        result.wall_seconds,
     )
     return 0
 

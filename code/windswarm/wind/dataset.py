@@ -83,8 +83,9 @@ def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
                 "units": f"seconds since {NOMINAL_EPOCH}", "calendar": "proleptic_gregorian",
                 "units_metadata": "leap_seconds: none",
                 "axis": "T",
-                "comment": f"The epoch is nominal: time is seconds from the episode start, which "
-                f"follows {cfg.spinup} s of spin-up. Open with decode_times=False to read seconds."}),
+                "comment": "The epoch is nominal: time is seconds from the episode start, "
+                f"which follows {cfg.spinup} s of spin-up. Open with decode_times=False "
+                "to read seconds."}),
             "y": ("y", coord, {
                 "standard_name": "projection_y_coordinate", "long_name": "y position",
                 "units": "m", "axis": "Y"}),

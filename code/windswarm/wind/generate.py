@@ -124,7 +124,7 @@ def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
         from fluidsim.solvers.ns2d.solver import Simul
 
         params = fluidsim_params(cfg, scale, workdir)
-        np.random.seed(seed)  # fluidsim's forcing draws its seeds from the global generator
+        np.random.seed(seed)  # noqa: NPY002  (fluidsim's forcing seeds itself from numpy's global RNG)
         sim = Simul(params)
         rot0 = scale * initial_vorticity(cfg, seed, cfg.sim_grid)
         sim.state.init_statespect_from(rot_fft=sim.oper.fft2(rot0))
@@ -140,7 +140,10 @@ def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
                 rate = k * cfg.frame_period / (wallclock.perf_counter() - started)
                 log.info(
                     "seed %d: t = %.1f / %.1f s simulated, %.2f sim-s per wall-s, ETA %.0f s",
-                    seed, k * cfg.frame_period, (n_total - 1) * cfg.frame_period, rate,
+                    seed,
+                    k * cfg.frame_period,
+                    (n_total - 1) * cfg.frame_period,
+                    rate,
                     (n_total - k) * cfg.frame_period / rate,
                 )
             if k > 0:
@@ -149,8 +152,8 @@ def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
             rot = sim.oper.ifft2(sim.state.get_var("rot_fft"))
             if not np.all(np.isfinite(rot)):
                 raise FloatingPointError(
-                    f"fluidsim run (seed {seed}, scale {scale:.4f}) blew up at t = {stepping.t:.2f} s;"
-                    " lower forcing_rate or raise steps_per_frame"
+                    f"fluidsim run (seed {seed}, scale {scale:.4f}) blew up at "
+                    f"t = {stepping.t:.2f} s; lower forcing_rate or raise steps_per_frame"
                 )
             w = spectral.truncate(rot, cfg.store_grid)
             # a forced k = 0 mode (nkmin_forcing = 0) is a uniform vorticity that no periodic
@@ -191,7 +194,11 @@ def simulate_field(cfg: WindConfig, field_id: int, max_attempts: int = 4) -> Fie
         window_max = float(speed.max())
         log.info(
             "field %d attempt %d: scale %.4f, max speed %.2f m/s in the window, %.2f in the run",
-            field_id, attempt, scale, window_max, run["run_max"],
+            field_id,
+            attempt,
+            scale,
+            window_max,
+            run["run_max"],
         )
         if window_max <= cfg.max_speed:
             break

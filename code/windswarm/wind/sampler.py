@@ -88,9 +88,7 @@ class WindBank:
         return WindBank(self.data, self.t0, self.dt, self.lx, self.ly, self.ids, device)
 
     @classmethod
-    def from_files(
-        cls, paths: list[str | Path], device: str | torch.device = "cpu"
-    ) -> WindBank:
+    def from_files(cls, paths: list[str | Path], device: str | torch.device = "cpu") -> WindBank:
         """Load whole fields from ``wind_*.nc`` files (all on the same grid and frames)."""
         fields = [WindField.open(p) for p in paths]
         ref = fields[0]
@@ -241,8 +239,15 @@ class WindField:
     def sample_torch(self, t: torch.Tensor, xy: torch.Tensor) -> torch.Tensor:
         """Torch query: ``t`` scalar (s), ``xy`` (..., 2) in m; returns (..., 3) = u, v, p."""
         if self._bank is None or self._bank.device != xy.device:
-            self._bank = WindBank(self.data[None], self.t0, self.dt, self.lx, self.ly,
-                                  ids=[self.field_id], device=xy.device)
+            self._bank = WindBank(
+                self.data[None],
+                self.t0,
+                self.dt,
+                self.lx,
+                self.ly,
+                ids=[self.field_id],
+                device=xy.device,
+            )
         flat = xy.reshape(1, -1, 2)
         out = self._bank.sample(torch.zeros(1, dtype=torch.long), torch.as_tensor(t), flat)
         return out.reshape(*xy.shape[:-1], 3)

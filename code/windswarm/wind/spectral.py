@@ -106,9 +106,7 @@ def pressure_source(u: np.ndarray, v: np.ndarray, length: float) -> np.ndarray:
     kx, ky = wavenumbers(m, length)
     u_hat = _pad(_drop_nyquist(np.fft.rfft2(u)), n, m)
     v_hat = _pad(_drop_nyquist(np.fft.rfft2(v)), n, m)
-    ux, uy, vx, vy = (
-        np.fft.irfft2(1j * k * f, s=(m, m)) for f in (u_hat, v_hat) for k in (kx, ky)
-    )
+    ux, uy, vx, vy = (np.fft.irfft2(1j * k * f, s=(m, m)) for f in (u_hat, v_hat) for k in (kx, ky))
     return truncate(2.0 * (ux * vy - uy * vx), n)
 
 
