@@ -26,6 +26,7 @@ Raw fluidsim output goes to a temporary folder that is removed afterwards.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import shutil
@@ -114,6 +115,30 @@ def fluidsim_params(cfg: WindConfig, scale: float, workdir: str):
     return params
 
 
+@contextlib.contextmanager
+def _deterministic_fftw():
+    """Make pyfftw plan with FFTW_ESTIMATE while fluidsim builds its operators.
+
+    pyfftw's default, FFTW_MEASURE, picks the fastest algorithm by timing it, so two runs
+    of one seed can round differently, and turbulence amplifies the last bit into a
+    different field. ESTIMATE plans are a deterministic function of the sizes.
+    """
+    import pyfftw
+
+    original = pyfftw.FFTW
+
+    def estimate(*args, **kwargs):
+        kwargs["flags"] = ("FFTW_ESTIMATE",)
+        kwargs["threads"] = 1
+        return original(*args, **kwargs)
+
+    pyfftw.FFTW = estimate
+    try:
+        yield
+    finally:
+        pyfftw.FFTW = original
+
+
 def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
     """One fluidsim run; returns the stored-grid frames of the window and the run's max speed."""
     workdir = tempfile.mkdtemp(prefix="windswarm-fluidsim-")
@@ -125,7 +150,8 @@ def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
 
         params = fluidsim_params(cfg, scale, workdir)
         np.random.seed(seed)  # noqa: NPY002  (fluidsim's forcing seeds itself from numpy's global RNG)
-        sim = Simul(params)
+        with _deterministic_fftw():
+            sim = Simul(params)
         rot0 = scale * initial_vorticity(cfg, seed, cfg.sim_grid)
         sim.state.init_statespect_from(rot_fft=sim.oper.fft2(rot0))
         stepping = sim.time_stepping
