@@ -143,3 +143,18 @@ def test_cf_compliance_checker_reports_no_errors(small_wind_dir, tmp_path):
     warnings = [m for p in result["medium_priorities"] for m in p["msgs"]]
     # the one accepted warning: the files declare CF-1.12, the checker knows CF-1.11
     assert all("CF-1.11" in m for m in warnings), warnings
+
+
+def test_regenerated_files_are_checked_against_the_recorded_index(wind_copy, capsys):
+    files = [str(field_path(i, wind_copy)) for i in range(3)]
+    assert cli(["index-wind", *files, "--data-dir", str(wind_copy)]) == 0
+    recorded = (wind_copy / "index.csv").read_text()
+    # a field that no longer reproduces: the recorded manifests win and the field is named
+    with open_field(field_path(1, wind_copy)) as ds:
+        changed = ds.load()
+    changed["u"][0, 0, 0] += 1.0
+    changed.to_netcdf(field_path(1, wind_copy))
+    assert cli(["index-wind", *files, "--data-dir", str(wind_copy)]) == 1
+    err = capsys.readouterr().err
+    assert "wind_001.nc: content_hash" in err and "wind_000.nc" not in err
+    assert (wind_copy / "index.csv").read_text() == recorded

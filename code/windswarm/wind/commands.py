@@ -45,14 +45,29 @@ def generate_wind(argv: list[str]) -> int:
 
 
 def index_wind(argv: list[str]) -> int:
-    """Write index.csv and SHA256SUMS for the given wind files."""
+    """Write index.csv and SHA256SUMS, or check the files against recorded ones."""
     parser = argparse.ArgumentParser(prog="windswarm index-wind", description=__doc__)
     parser.add_argument("files", nargs="+", type=Path, help="wind_XXX.nc files")
-    parser.add_argument("--data-dir", type=Path, required=True, help="where to write the index")
+    parser.add_argument("--data-dir", type=Path, required=True, help="where the index lives")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite a recorded index that the files do not match")  # fmt: skip
     args = parser.parse_args(argv)
-    from windswarm.wind.dataset import write_index
+    from windswarm.wind import dataset
 
-    rows = write_index(args.files, args.data_dir)
+    if (args.data_dir / dataset.INDEX_NAME).is_file() and not args.force:
+        # a recorded (committed) index is the reference: regenerated files must match it
+        problems = dataset.compare_with_index(dataset.compute_index(args.files), args.data_dir)
+        for problem in problems:
+            print(problem, file=sys.stderr)
+        if problems:
+            message = "the recorded files are kept (use --force to replace them)"
+            print(f"index-wind: {len(problems)} difference(s); {message}", file=sys.stderr)
+            return 1
+        for name in (dataset.INDEX_NAME, dataset.SUMS_NAME):
+            (args.data_dir / name).touch()  # newer than the files, for Snakemake
+        print(f"{len(args.files)} fields match the recorded index in {args.data_dir}")
+        return 0
+    rows = dataset.write_index(args.files, args.data_dir)
     print(f"indexed {len(rows)} fields in {args.data_dir}")
     return 0
 

@@ -237,16 +237,43 @@ def _atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def compute_index(paths: list[str | Path]) -> list[dict[str, object]]:
+    """Index rows of ``paths``, sorted by id."""
+    return sorted((index_row(Path(p)) for p in paths), key=lambda r: r["id"])
+
+
 def write_index(paths: list[str | Path], data_dir: str | Path) -> list[dict[str, object]]:
     """Write ``index.csv`` and ``SHA256SUMS`` for ``paths`` (sorted by id) into ``data_dir``."""
     data_dir = Path(data_dir)
-    rows = sorted((index_row(Path(p)) for p in paths), key=lambda r: r["id"])
+    rows = compute_index(paths)
     lines = [",".join(INDEX_COLUMNS)]
     lines += [",".join(str(r[c]) for c in INDEX_COLUMNS) for r in rows]
     _atomic_write_text(data_dir / INDEX_NAME, "\n".join(lines) + "\n")
     sums = "".join(f"{r['sha256']}  {field_path(int(r['id']), '.').name}\n" for r in rows)
     _atomic_write_text(data_dir / SUMS_NAME, sums)
     return rows
+
+
+def compare_with_index(rows: list[dict[str, object]], data_dir: str | Path) -> list[str]:
+    """Differences between freshly computed ``rows`` and the recorded ``index.csv``.
+
+    Used when files are regenerated beside committed manifests: the recorded index is
+    the reference, and each field whose seed, content hash or sha256 differs is named.
+    """
+    data_dir = Path(data_dir)
+    recorded = {int(r["id"]): r for r in read_index(data_dir)}
+    problems = []
+    for row in rows:
+        path = field_path(int(row["id"]), data_dir)
+        ref = recorded.get(int(row["id"]))
+        if ref is None:
+            problems.append(f"{path}: id {row['id']} is not in the recorded {INDEX_NAME}")
+            continue
+        for key in ("seed", "split", "content_hash", "sha256"):
+            if str(row[key]) != ref[key]:
+                problems.append(f"{path}: {key} {str(row[key])[:16]} differs from the recorded "
+                                f"{ref[key][:16]}")  # fmt: skip
+    return problems
 
 
 def read_index(data_dir: str | Path) -> list[dict[str, str]]:
