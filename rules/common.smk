@@ -31,8 +31,16 @@ wildcard_constraints:
     id=r"\d{3}",
 
 
+TRAIN_IDS = [i for i in FIELD_IDS if i not in TEST_IDS]
+
+
 def wind_files(ids=FIELD_IDS):
     return [f"{WIND_DIR}/wind_{i}.nc" for i in ids]
+
+
+def verified_winds(ids):
+    """Markers of fields verified against the recorded index (inputs of later stages)."""
+    return [f"{RESULTS}/verified/wind_{i}.ok" for i in ids]
 
 
 def get_final_output():

@@ -43,6 +43,21 @@ rule verify_wind:
         "windswarm verify {WIND_DIR} > {output} 2> {log}"
 
 
+rule verify_wind_field:
+    # what later stages depend on: one field checked against the recorded manifests
+    # (ancient: a committed index is the reference, never rebuilt for a single target)
+    input:
+        nc=f"{WIND_DIR}/wind_{{id}}.nc",
+        index=ancient(f"{WIND_DIR}/index.csv"),
+        sums=ancient(f"{WIND_DIR}/SHA256SUMS"),
+    output:
+        f"{RESULTS}/verified/wind_{{id}}.ok",
+    log:
+        f"{RESULTS}/logs/verify_wind/{{id}}.log",
+    shell:
+        "windswarm verify {WIND_DIR} --ids {wildcards.id} > {output} 2> {log}"
+
+
 rule plot_re_evolution:
     input:
         wind_files(),
