@@ -1,0 +1,252 @@
+"""Interval estimates across training seeds and episodes (:mod:`windswarm.evaluation.bootstrap`)
+==============================================================================================
+
+Scores are ``(n_seeds, n_episodes, ...)`` arrays as in :mod:`.metrics`. Every evaluation
+episode is run by every checkpoint (the frozen protocol shares the episodes), so the
+design is *crossed*: a training seed is one checkpoint that plays all episodes. A
+bootstrap replicate therefore redraws, independently and with replacement, the
+``n_seeds`` seeds as whole checkpoints and the ``n_episodes`` episodes (the same episodes
+for every seed), and recomputes the statistic on that ``(n_seeds, n_episodes)`` block.
+This is rliable's stratified bootstrap with the strata of our design: rliable redraws
+runs independently within each task, which assumes a separate training run per task
+and would understate the seed-to-seed spread here, where the seeds are shared by all
+episodes. With one seed it is the ordinary bootstrap over episodes.
+
+Every draw comes from the ``numpy.random.Generator`` passed in (never the global RNG;
+rliable's ``StratifiedBootstrap`` falls back to ``np.random.choice``). All indices are
+drawn before any work, so the result does not depend on how the work is chunked.
+
+.. autosummary::
+
+   bootstrap_replicates   the statistic on each resampled block
+   bootstrap_ci           point estimate and percentile interval
+   ratio_ci               ratio of two methods' statistics, paired over episodes
+   choose_estimator       mean, or IQM where every learned method has >= 3 seeds
+   interval_estimates     rliable-style estimates for a dict of methods
+   Estimate
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from windswarm.evaluation.metrics import ESTIMATORS, POOLED_KERNELS, cluster_means, t_interval
+
+Statistic = Callable[[np.ndarray], np.ndarray]
+CHUNK_ELEMENTS = 1 << 22  # gathered scores per chunk (4 M float64 = 32 MB)
+
+
+def _draws(n_seeds: int, n_units: int, reps: int, rng: np.random.Generator):
+    seeds = rng.integers(0, n_seeds, size=(reps, n_seeds))
+    units = rng.integers(0, n_units, size=(reps, n_units))
+    return seeds, units
+
+
+def _apply(
+    scores: np.ndarray, seeds: np.ndarray, units: np.ndarray, statistic: Statistic
+) -> np.ndarray:
+    reps, (n_seeds, n_units), rest = seeds.shape[0], scores.shape[:2], scores.shape[2:]
+    kernel = POOLED_KERNELS.get(statistic)
+    if kernel is None:  # any statistic of (S, E, ...) arrays
+        out = np.empty((reps, *rest))
+        chunk = max(1, CHUNK_ELEMENTS // max(1, scores.size))
+        for start in range(0, reps, chunk):
+            s, u = seeds[start : start + chunk], units[start : start + chunk]
+            block = scores[s[:, :, None], u[:, None, :]]  # (r, S, E, ...)
+            out[start : start + chunk] = statistic(np.moveaxis(block, 0, 2))  # on (S, E, r, ...)
+        return out
+    # mean and IQM: gather into (..., r, S * E), contiguous along the pooled scores
+    flat = np.ascontiguousarray(np.moveaxis(scores.reshape(n_seeds, n_units, -1), 2, 0))
+    out = np.empty((reps, flat.shape[0]))
+    chunk = max(1, CHUNK_ELEMENTS // max(1, scores.size))
+    for start in range(0, reps, chunk):
+        s, u = seeds[start : start + chunk], units[start : start + chunk]
+        block = flat[:, s[:, :, None], u[:, None, :]]  # (R, r, S, E)
+        out[start : start + chunk] = kernel(block.reshape(*block.shape[:2], -1)).T
+    return out.reshape(reps, *rest)
+
+
+def bootstrap_replicates(
+    scores: np.ndarray, statistic: Statistic, reps: int, rng: np.random.Generator
+) -> np.ndarray:
+    """The statistic on ``reps`` resampled ``(seed, episode)`` blocks.
+
+    Parameters
+    ----------
+    scores : array, shape (n_seeds, n_episodes, ...)
+    statistic : callable
+        Reduces the first two axes of an array ``(S, E, ...)``, e.g.
+        :func:`~windswarm.evaluation.metrics.aggregate_iqm`.
+    reps : int
+        Number of bootstrap replicates.
+    rng : numpy.random.Generator
+        The only source of randomness.
+
+    Returns
+    -------
+    array, shape (reps, ...)
+    """
+    scores = np.asarray(scores, dtype=np.float64)
+    if reps < 1:
+        raise ValueError(f"reps = {reps}: must be >= 1")
+    seeds, units = _draws(scores.shape[0], scores.shape[1], reps, rng)
+    return _apply(scores, seeds, units, statistic)
+
+
+def _percentiles(replicates: np.ndarray, confidence: float) -> np.ndarray:
+    alpha = 1.0 - confidence
+    return np.percentile(replicates, [100 * alpha / 2, 100 * (1 - alpha / 2)], axis=0)
+
+
+def bootstrap_ci(
+    scores: np.ndarray,
+    statistic: Statistic,
+    reps: int,
+    rng: np.random.Generator,
+    confidence: float = 0.95,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Point estimate and percentile bootstrap interval.
+
+    Returns
+    -------
+    point : array, shape (...)
+        ``statistic(scores)``.
+    ci : array, shape (2, ...)
+        Lower and upper ends of the ``confidence`` interval (rliable's layout).
+    """
+    point = statistic(np.asarray(scores, dtype=np.float64))
+    return point, _percentiles(bootstrap_replicates(scores, statistic, reps, rng), confidence)
+
+
+def ratio_ci(
+    numerator: np.ndarray,
+    denominator: np.ndarray,
+    statistic: Statistic,
+    reps: int,
+    rng: np.random.Generator,
+    confidence: float = 0.95,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ratio ``statistic(numerator) / statistic(denominator)`` with a paired bootstrap CI.
+
+    The two methods played the same episodes, so each replicate draws one set of
+    episodes for both; their seeds (independent trainings) are drawn separately.
+
+    Parameters
+    ----------
+    numerator : array, shape (S_a, n_episodes, ...)
+    denominator : array, shape (S_b, n_episodes, ...)
+
+    Returns
+    -------
+    point : array, shape (...)
+        Dimensionless; NaN where the denominator is 0.
+    ci : array, shape (2, ...)
+    """
+    a = np.asarray(numerator, dtype=np.float64)
+    b = np.asarray(denominator, dtype=np.float64)
+    if a.shape[1:] != b.shape[1:]:
+        raise ValueError(f"paired scores need equal episodes: {a.shape} vs {b.shape}")
+    seeds_a, units = _draws(a.shape[0], a.shape[1], reps, rng)
+    seeds_b = rng.integers(0, b.shape[0], size=(reps, b.shape[0]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        point = statistic(a) / statistic(b)
+        ratios = _apply(a, seeds_a, units, statistic) / _apply(b, seeds_b, units, statistic)
+        ci = _percentiles(ratios, confidence)
+    return point, ci
+
+
+def choose_estimator(n_seeds: Mapping[str, int], iqm_min_seeds: int = 3) -> str:
+    """``"iqm"`` if every learned method has at least ``iqm_min_seeds`` seeds, else ``"mean"``.
+
+    One estimator for a whole table or figure, so that rows compare like with like.
+
+    Parameters
+    ----------
+    n_seeds : mapping
+        Training seeds of each *learned* method (classical controllers have none).
+    """
+    counts = list(n_seeds.values())
+    return "iqm" if counts and min(counts) >= iqm_min_seeds else "mean"
+
+
+@dataclass
+class Estimate:
+    """An interval estimate of one method.
+
+    Attributes
+    ----------
+    point, low, high : array, shape (...)
+        Estimate and the ends of its CI, in the units of the scores.
+    estimator : {"mean", "iqm"}
+    ci_method : {"t", "bootstrap"}
+        Student-t over episodes (one seed, mean) or the bootstrap of this module.
+    n_seeds, n_units : int
+        Seeds, and the resampled units (episodes, or wind fields with ``clusters``).
+    """
+
+    point: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    estimator: str
+    ci_method: str
+    n_seeds: int
+    n_units: int
+
+
+def interval_estimates(
+    score_dict: Mapping[str, np.ndarray],
+    estimator: str,
+    reps: int,
+    seed: int,
+    confidence: float = 0.95,
+    clusters: np.ndarray | None = None,
+) -> dict[str, Estimate]:
+    """Interval estimates for each method of ``score_dict``.
+
+    A mean from one seed gets the Student-t interval over the episodes (exact for normal
+    episode scores); anything else (several seeds, or the IQM) the bootstrap above.
+
+    Parameters
+    ----------
+    score_dict : mapping of str to array (n_seeds, n_episodes, ...)
+    estimator : {"mean", "iqm"}
+    reps : int
+        Bootstrap replicates.
+    seed : int
+        Each method gets a fresh ``numpy.random.default_rng(seed)``, so its interval does
+        not depend on which other methods are estimated, or in which order.
+    confidence : float
+    clusters : array, shape (n_episodes,), optional
+        Cluster (wind field) of each episode: episodes are first averaged per cluster
+        and clusters are the resampled unit (a cluster-robust interval).
+
+    Returns
+    -------
+    dict of str to Estimate
+    """
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator {estimator!r}: choose one of {', '.join(ESTIMATORS)}")
+    statistic = ESTIMATORS[estimator]
+    out = {}
+    for name, scores in score_dict.items():
+        scores = np.asarray(scores, dtype=np.float64)
+        if clusters is not None:
+            scores = cluster_means(scores, clusters)
+        if estimator == "mean" and scores.shape[0] == 1:
+            point, low, high = t_interval(scores, confidence)
+            method = "t"
+        else:
+            rng = np.random.default_rng(seed)
+            point, (low, high) = bootstrap_ci(scores, statistic, reps, rng, confidence)
+            method = "bootstrap"
+        out[name] = Estimate(point, low, high, estimator, method, *scores.shape[:2])
+    return out
+
+
+def n_seeds_of(score_dict: Mapping[str, np.ndarray], learned: Iterable[str]) -> dict[str, int]:
+    """Seeds of the learned methods in ``score_dict`` (input of :func:`choose_estimator`)."""
+    learned = set(learned)
+    return {name: np.shape(s)[0] for name, s in score_dict.items() if name in learned}
