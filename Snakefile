@@ -9,6 +9,9 @@ include: "rules/common.smk"
 # ---- stages: wind -> swarm -> training -> evaluation -> figures
 include: "rules/wind.smk"
 include: "rules/swarm.smk"
+include: "rules/train.smk"
+include: "rules/evaluate.smk"
+include: "rules/figures.smk"
 
 
 rule all:

@@ -15,3 +15,35 @@ wind:
   store_grid: 64
   spinup: 15.0
   window: 60.0
+
+swarm:
+  # the paper's Experiment 1-3 team: 25 robots, 12 neighbours, 60 s episodes
+  n: 25
+  k: 12
+  episode_steps: 900
+
+train:
+  # 6 episodes of 8 teams (43 200 team-steps) and 9 000 SAC updates per model: about
+  # 4 min per model on one core, so every model of the paper fits in the 2-hour budget
+  total_timesteps: 43200
+  num_envs: 8
+  learning_starts: 7200
+  batch_size: 32
+  update_ratio: 0.25
+  log_every: 3600
+  checkpoint_every: 14400
+  eval_every: 7200
+  eval_envs: 4
+  num_threads: 1
+
+evaluation:
+  episodes: 20
+  batch_envs: 20
+  n: 25
+  k: 12
+  bootstrap_reps: 10000
+
+workflow:
+  train_seeds: [0, 1, 2]
+  extra_seeds: [0]
+  sensitivity_seeds: [0]

@@ -13,6 +13,30 @@ wind:
   sim_grid: 256
   store_grid: 128
   # a finer grid resolves larger wavenumbers: keep the RK4 step inside its stability region
-  steps_per_frame: 40
+  steps_per_frame: 32
   spinup: 15.0
   window: 60.0
+
+swarm:
+  n: 25
+  k: 12
+  episode_steps: 900
+
+train:
+  # the paper: 5e6 steps, replay 2e5, one update per step (code-as-run batch 1024 // sqrt(n))
+  total_timesteps: 5000000
+  num_envs: 1
+  batch_size: null
+  update_ratio: 1.0
+  learning_starts: 5000
+  num_threads: 2
+
+evaluation:
+  episodes: 20
+  batch_envs: 20
+  bootstrap_reps: 50000
+
+workflow:
+  train_seeds: [0, 1, 2, 3, 4]
+  extra_seeds: [0, 1, 2]
+  sensitivity_seeds: [0, 1, 2]

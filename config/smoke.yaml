@@ -14,3 +14,35 @@ wind:
   steps_per_frame: 10
   spinup: 2.0
   window: 10.0
+
+swarm:
+  # 3 x 3 teams and 10 s episodes (150 steps) fit the 10 s smoke winds
+  n: 9
+  k: 4
+  episode_steps: 150
+
+train:
+  total_timesteps: 1800
+  num_envs: 4
+  learning_starts: 600
+  batch_size: 16
+  update_ratio: 0.25
+  log_every: 600
+  checkpoint_every: 1200
+  eval_every: 600
+  eval_envs: 2
+
+evaluation:
+  episodes: 4
+  batch_envs: 4
+  n: 9
+  k: 4
+  bootstrap_reps: 1000
+  table_times: [0, 2, 4, 6, 8, 10]
+  k_values: [2, 4]
+  n_values: [9, 16]
+
+workflow:
+  train_seeds: [0, 1]
+  extra_seeds: [0]
+  sensitivity_seeds: [0]

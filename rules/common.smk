@@ -43,14 +43,72 @@ def verified_winds(ids):
     return [f"{RESULTS}/verified/wind_{i}.ok" for i in ids]
 
 
+# ---- what is trained and evaluated
+CKPT = config["checkpoint_dir"]
+EVAL = config["evaluation"]
+WORKFLOW = config["workflow"]
+PAPER_LEARNED = ["mlp_base", "mlp_wider", "mlp_deeper", "no_relpos", "full"]
+BEYOND = list(WORKFLOW["extra_models"])
+CLASSICAL = list(EVAL["classical"])
+TRAIN_SEEDS = list(WORKFLOW["train_seeds"])
+EXTRA_SEEDS = list(WORKFLOW["extra_seeds"])
+SENS_SEEDS = list(WORKFLOW["sensitivity_seeds"])
+
+
+wildcard_constraints:
+    model="|".join(PAPER_LEARNED + BEYOND),
+    controller="|".join(["tracking", "observer", "integral", "oracle"]),
+    seed=r"\d+",
+    k=r"\d+",
+    ntrain=r"\d+",
+    ntest=r"\d+",
+    value=r"\d+",
+
+
+def seeds_of(model):
+    return TRAIN_SEEDS if model in PAPER_LEARNED else EXTRA_SEEDS
+
+
+def eval_winds():
+    return [ancient(f"{WIND_DIR}/index.csv")] + verified_winds(TEST_IDS)
+
+
+def sensitivity_checkpoint(kind, value, seed):
+    """The protocol's own model (k = 12, n = 25) is the ablation's full model."""
+    default = EVAL["k"] if kind == "k" else EVAL["n"]
+    name = "full" if int(value) == default else f"full_{kind}{value}"
+    return f"{CKPT}/{name}/seed{seed}.pt"
+
+
+def learned_results(models):
+    return [f"{RESULTS}/eval/{m}/seed{s}.nc" for m in models for s in seeds_of(m)]
+
+
+def classical_results(controllers=None):
+    return [f"{RESULTS}/eval/classical/{c}.nc" for c in controllers or CLASSICAL]
+
+
+def learned_curves():
+    models = PAPER_LEARNED + BEYOND
+    return [f"{RESULTS}/train/{m}__seed{s}.csv" for m in models for s in seeds_of(m)]
+
+
+EXPERIMENT_1 = learned_results(["full"]) + classical_results(["tracking"])
+ABLATION = learned_results(PAPER_LEARNED + BEYOND) + classical_results()
+
+
 def get_final_output():
     return [
         f"{WIND_DIR}/index.csv",
         f"{RESULTS}/wind_verified.txt",
         "figures/re_evolution.pdf",
         "figures/wind_snapshots.pdf",
-    ] + FINAL_OUTPUT_EXTRA
-
-
-# later stages append their targets here
-FINAL_OUTPUT_EXTRA = []
+        "figures/scenario.pdf",
+        "figures/training_curves.pdf",
+        "figures/position_velocity_error.pdf",
+        "figures/control_signal.pdf",
+        "figures/sensitivity_k.pdf",
+        "figures/sensitivity_formation.pdf",
+        "figures/ablation.pdf",
+        "figures/ablation_table.md",
+    ]

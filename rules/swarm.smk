@@ -1,1 +1,16 @@
-# ---- swarm: simulator figures (paper Fig. 1)
+# ---- swarm: the simulator's own figure (paper Fig. 1)
+
+
+rule plot_scenario:
+    input:
+        nc=f"{WIND_DIR}/wind_{TEST_IDS[0]}.nc",
+        ok=verified_winds(TEST_IDS[:1]),
+    output:
+        "figures/scenario.pdf",
+    log:
+        f"{RESULTS}/logs/plot_scenario.log",
+    params:
+        config=PROFILE,
+    shell:
+        "windswarm plot-scenario --config {params.config} --wind {input.nc} --out {output}"
+        " > {log} 2>&1"

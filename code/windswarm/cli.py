@@ -21,7 +21,20 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "plot-scenario": ("windswarm.plots.scenario:main", "figures/scenario.pdf (paper Fig. 1)"),
     "rollout": ("windswarm.swarm.commands:rollout", "run a controller, write an xarray record"),
     "train": ("windswarm.training.commands:train", "train a SAC agent"),
+    "plot-training-curves": ("windswarm.plots.training_curves:main", "figures/training_curves.pdf"),
     "evaluate": ("windswarm.evaluation.commands:evaluate", "frozen evaluation of a method"),
+    "ablation-table": ("windswarm.evaluation.table:main", "figures/ablation_table.*"),
+    "plot-position-velocity-error": (
+        "windswarm.plots.position_velocity_error:main",
+        "figures/position_velocity_error.pdf (Exp. 1)",
+    ),
+    "plot-control-signal": ("windswarm.plots.control_signal:main", "figures/control_signal.pdf"),
+    "plot-sensitivity-k": ("windswarm.plots.sensitivity_k:main", "figures/sensitivity_k.pdf"),
+    "plot-sensitivity-formation": (
+        "windswarm.plots.sensitivity_formation:main",
+        "figures/sensitivity_formation.pdf",
+    ),
+    "plot-ablation": ("windswarm.plots.ablation:main", "figures/ablation.pdf (Exp. 3)"),
 }
 
 

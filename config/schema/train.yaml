@@ -104,8 +104,11 @@ properties:
     type: string
     enum: [sum, mean]
     description: >-
-      Neighbour aggregation of the graph layers: sum (the paper's equation) or mean (code-as-run).
-    default: sum
+      Neighbour term of the graph layers: mean (code-as-run) or sum (the paper's equation).
+      With |N_i| = k for every robot the two are the same function class (Theta2 scaled by
+      1/k); mean starts at a better scale and trained faster (0.195 vs 0.238 m held-out
+      error after 9000 updates, one seed).
+    default: mean
   normalize_obs:
     type: boolean
     description: >-

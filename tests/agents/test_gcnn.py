@@ -11,15 +11,16 @@ torch.set_num_threads(1)
 
 def random_graph(B=3, n=7, k=4, seed=0):
     g = torch.Generator().manual_seed(seed)
-    neighbors = torch.stack(
-        [torch.randperm(n - 1, generator=g)[:k] for _ in range(B * n)]
-    ).view(B, n, k)
+    neighbors = torch.stack([torch.randperm(n - 1, generator=g)[:k] for _ in range(B * n)]).view(
+        B, n, k
+    )
     own = torch.arange(n).view(1, n, 1)
     neighbors = neighbors + (neighbors >= own).long()  # skip self: no self loops
     positions = torch.randn(B, n, 2, generator=g) * 2
-    rel_pos = positions.gather(1, neighbors.view(B, n * k, 1).expand(-1, -1, 2)).view(
-        B, n, k, 2
-    ) - positions[:, :, None, :]
+    rel_pos = (
+        positions.gather(1, neighbors.view(B, n * k, 1).expand(-1, -1, 2)).view(B, n, k, 2)
+        - positions[:, :, None, :]
+    )
     return neighbors, rel_pos
 
 
@@ -100,5 +101,8 @@ def test_mlps_do_not_depend_on_neighbours(model):
     other_neighbors, other_rel = random_graph(seed=4)
     a, b = _outputs(model, neighbors, rel_pos), _outputs(model, other_neighbors, other_rel)
     torch.testing.assert_close(a, b)
-    gc = _outputs("no_relpos", neighbors, rel_pos), _outputs("no_relpos", other_neighbors, other_rel)
+    gc = (
+        _outputs("no_relpos", neighbors, rel_pos),
+        _outputs("no_relpos", other_neighbors, other_rel),
+    )
     assert not torch.allclose(*gc)

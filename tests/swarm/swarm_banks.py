@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import torch
+
 from windswarm.wind.sampler import WindBank
 
 L = 10.0  # domain side, m

@@ -6,6 +6,7 @@ import dataclasses
 
 import torch
 from swarm_banks import uniform_bank, varying_bank
+
 from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.controllers import (
     DisturbanceObserver,

@@ -7,6 +7,7 @@ import math
 import pytest
 import torch
 from swarm_banks import uniform_bank
+
 from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.dynamics import drag_force, euler_held, euler_substep
 from windswarm.swarm.env import SwarmEnv

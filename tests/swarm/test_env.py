@@ -7,9 +7,10 @@ import dataclasses
 import pytest
 import torch
 from swarm_banks import uniform_bank, varying_bank
+
 from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.controllers import DisturbanceObserver
-from windswarm.swarm.dynamics import drag_force, euler_substep, held_position_factor
+from windswarm.swarm.dynamics import drag_force, euler_substep
 from windswarm.swarm.env import SwarmEnv
 from windswarm.swarm.graph import knn
 
@@ -56,7 +57,8 @@ def test_e_is_the_integrated_effect_of_drag_and_compensation(prediction):
     env = SwarmEnv(cfg, varying_bank(), 3, seed=3)
     env.reset()
     g = torch.Generator().manual_seed(0)
-    c = held_position_factor(cfg.substeps) * cfg.dt**2 / cfg.mass
+    N = cfg.substeps
+    c = (N - 1) / (2 * N) * cfg.dt**2 / cfg.mass  # derived in windswarm.swarm.dynamics
     b_u = 1.0 if prediction == "paper" else 0.0
     for _ in range(20):
         drag = env.drag.clone()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 import torch
+
 from windswarm.swarm.formation import lattice
 from windswarm.swarm.graph import knn
 

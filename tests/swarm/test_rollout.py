@@ -8,6 +8,7 @@ import torch
 import xarray as xr
 import yaml
 from swarm_banks import uniform_bank
+
 from windswarm.plots import scenario
 from windswarm.swarm.commands import rollout as rollout_command
 from windswarm.swarm.config import SwarmConfig

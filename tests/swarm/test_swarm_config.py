@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+
 from windswarm.config import ConfigError, load_schema, section, validate_config
 from windswarm.swarm.config import NOISE_PRESETS, SwarmConfig
 

@@ -53,7 +53,7 @@ class Killed(Exception):
 def test_resumed_run_continues_at_the_saved_step_and_matches_an_uninterrupted_one(
     tmp_path, winds, swarm_cfg, sac_cfg, model
 ):
-    cfg = replace(sac_cfg, total_timesteps=960)
+    cfg = replace(sac_cfg, total_timesteps=640, checkpoint_every=320, eval_every=320)
     quiet = lambda m: None  # noqa: E731
     train(cfg, model, swarm_cfg, tmp_path / "a.pt", winds, tmp_path / "a.csv", log=quiet)
 
@@ -61,15 +61,22 @@ def test_resumed_run_continues_at_the_saved_step_and_matches_an_uninterrupted_on
         if message.startswith("saved"):
             raise Killed(message)
 
-    with pytest.raises(Killed, match="at global step 480"):
-        train(cfg, model, swarm_cfg, tmp_path / "b.pt", winds, tmp_path / "b.csv",
-              log=kill_after_first_save)
+    with pytest.raises(Killed, match="at global step 320"):
+        train(
+            cfg,
+            model,
+            swarm_cfg,
+            tmp_path / "b.pt",
+            winds,
+            tmp_path / "b.csv",
+            log=kill_after_first_save,
+        )
     assert not (tmp_path / "b.pt").exists() and ckpt.resume_paths(tmp_path / "b.pt")[0].exists()
     lines = []
     train(cfg, model, swarm_cfg, tmp_path / "b.pt", winds, tmp_path / "b.csv", log=lines.append)
-    assert lines[0] == f"resumed {tmp_path / 'b.resume.pt'} at global step 480"
+    assert lines[0] == f"resumed {tmp_path / 'b.resume.pt'} at global step 320"
     steps = [int(r["global_step"]) for r in _rows(tmp_path / "b.csv")]
-    assert steps == [160, 320, 480, 640, 800, 960]  # no row lost, none repeated
+    assert steps == [160, 320, 480, 640]  # no row lost, none repeated
     # same seed, same numbers: the resumed run's file is byte-identical to the uninterrupted one
     assert ckpt.sha256_file(tmp_path / "a.pt") == ckpt.sha256_file(tmp_path / "b.pt")
     keep = ("charts/episode_return", "losses/qf_loss", "charts/eval_position_error")
@@ -105,15 +112,29 @@ def test_nan_stops_training_with_an_error_saying_where(tmp_path, winds, swarm_cf
     splits = {"train": bad, "test": winds("test")}
     cfg = replace(sac_cfg, eval_every=0)
     with pytest.raises(FloatingPointError, match=r"non-finite .* at global step \d+"):
-        train(cfg, "full", swarm_cfg, tmp_path / "n.pt", splits.get, tmp_path / "n.csv",
-              log=lambda m: None)
+        train(
+            cfg,
+            "full",
+            swarm_cfg,
+            tmp_path / "n.pt",
+            splits.get,
+            tmp_path / "n.csv",
+            log=lambda m: None,
+        )
 
 
 def test_network_initialisation_follows_the_seed(tmp_path, winds, swarm_cfg, sac_cfg):
     cfg = replace(sac_cfg, total_timesteps=160, eval_every=0)
     for seed in (0, 1):
-        train(replace(cfg, seed=seed), "full", swarm_cfg, tmp_path / f"s{seed}.pt", winds,
-              tmp_path / f"s{seed}.csv", log=lambda m: None)
+        train(
+            replace(cfg, seed=seed),
+            "full",
+            swarm_cfg,
+            tmp_path / f"s{seed}.pt",
+            winds,
+            tmp_path / f"s{seed}.csv",
+            log=lambda m: None,
+        )
     a = torch.load(tmp_path / "s0.pt", weights_only=False)["state"]["actor"]
     b = torch.load(tmp_path / "s1.pt", weights_only=False)["state"]["actor"]
     assert not all(torch.equal(a[k], b[k]) for k in a)

@@ -7,10 +7,13 @@
    LearnedController  a trained actor behind the swarm's ``CompensationController`` interface
 
 The networks work in the unit box ``[-1, 1]^2``; the simulator takes newtons. ``AgentIO``
-does the conversion, and for ``residual_dob`` it also runs the disturbance observer:
-the network sees ``s_i || f_dob / f_max`` and its action is added to ``f_dob``. The
-observer's memory of the last compensation is set to the force actually applied
-(observer + residual, clipped), so its estimate stays that of the true disturbance.
+does the conversion, ``f = a f_max`` per axis. (The paper scales ``tanh`` by
+``sqrt(2) f_max``; the simulator clips each axis at ``f_max``, so that scale would only
+add a band of actions that all clip to the same force.) For ``residual_dob`` it also runs
+the disturbance observer: the network sees ``s_i || f_dob / f_max`` and its action is
+added to ``f_dob``. The observer's memory of the last compensation is set to the force
+actually applied (observer + residual, clipped), so its estimate stays that of the true
+disturbance.
 
 Call order per step: :meth:`AgentIO.inputs` on the observation, then
 :meth:`AgentIO.compensation` on the action for that observation (both are stateful for

@@ -21,10 +21,12 @@ Interface (what the training code relies on)::
     env.obs_dim, env.n, env.k, env.num_envs, env.force_bound (N, per axis), env.cfg
 
 Extras beyond that contract: ``SwarmEnv(..., first_env=i)`` runs environment ``i`` of a
-larger batch alone; ``env.reset(fields)`` fixes the field of each environment;
-``obs.tracking_error`` (r_d - r measured, m); ``info`` holds the ``tracking``,
-``compensation`` and ``drag`` forces of the step (E, n, 2), N. Every random number comes
-from per-environment ``torch.Generator`` streams seeded from ``(seed, environment id)``.
+larger batch alone; ``env.reset(fields=None, seed=None)`` can fix the field of each
+environment and reseed; ``obs.tracking_error`` (r_d - r measured, m); ``info`` holds the
+``tracking``, ``compensation`` and ``drag`` forces of the step (E, n, 2) in N and the true
+``position_error`` (E, n) in m. Every random number comes from per-environment
+``torch.Generator`` streams seeded from ``(seed, environment id)``; the simulation runs
+on the device of the WindBank. ``obs.neighbors``/``obs.rel_pos`` are built on first use.
 
 .. autosummary::
 

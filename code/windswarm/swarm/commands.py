@@ -24,14 +24,16 @@ from windswarm.swarm.winds import SPLITS, load_wind_split
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="windswarm rollout", description=__doc__.split("\n")[3])
+    p = argparse.ArgumentParser(
+        prog="windswarm rollout", description="Run a classical controller; write its record."
+    )
     p.add_argument("--config", required=True, help="profile YAML (its swarm section is used)")
     p.add_argument("--out", required=True, type=Path, help="netCDF file to write")
     p.add_argument("--controller", choices=CONTROLLERS, help="override swarm.controller")
     p.add_argument("--noise", choices=tuple(NOISE_PRESETS), help="override the sensor noise")
     p.add_argument("--split", choices=SPLITS, default="test", help="wind split (default test)")
     p.add_argument("--episodes", type=int, default=20, help="episodes (default 20)")
-    p.add_argument("--data-dir", type=Path, default=Path("wind_data"), help="wind dataset")
+    p.add_argument("--data-dir", type=Path, help="wind dataset (default: the profile's wind_dir)")
     p.add_argument("--seed", type=int, help="override the profile's seed")
     return p
 
@@ -50,7 +52,8 @@ def rollout(argv: list[str]) -> int:
         device = "cpu"
     seed = config.get("seed", 0) if args.seed is None else args.seed
 
-    winds = load_wind_split(args.data_dir, args.split, device=device)
+    data_dir = args.data_dir or Path(config.get("wind_dir", "wind_data"))
+    winds = load_wind_split(data_dir, args.split, device=device)
     env = SwarmEnv(cfg, winds, num_envs=args.episodes, seed=seed)
     fields = torch.arange(args.episodes) % winds.num_fields
     ds = run_rollout(env, make_controller(cfg), fields=fields)
@@ -59,7 +62,8 @@ def rollout(argv: list[str]) -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     ds.to_netcdf(args.out, engine="netcdf4")
     err = ds["position_error"].mean(("episode", "robot"))  # (time,) m
-    marks = [f"{t} s {float(err.sel(time=t, method='nearest')):.3f}" for t in range(0, 61, 10)]
+    times = range(0, int(err["time"][-1]) + 1, 10)
+    marks = [f"{t} s {float(err.sel(time=t, method='nearest')):.3f}" for t in times]
     print(f"{cfg.controller}: mean position error {float(err.mean()):.4f} m; " + ", ".join(marks))
     print(f"wrote {args.out}")
     return 0

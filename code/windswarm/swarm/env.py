@@ -168,7 +168,7 @@ class SwarmEnv:
         self._lattice = lattice(cfg.side, cfg.spacing).to(self.device)  # (n, 2)
         self._beta = torch.tensor(cfg.reward_weights, dtype=torch.float64, device=self.device)
         # the position prediction's weight of u_tt: 0 in eq. sim, c_N dt^2 / m with substeps
-        self._b_pos = 0.0
+        self._b_pos = None
         if cfg.prediction == "substep":
             self._b_pos = held_position_factor(cfg.substeps) * cfg.dt**2 / cfg.mass
         self._step: int | None = None
@@ -276,22 +276,18 @@ class SwarmEnv:
         self._sense()
 
         r_prev, v_prev = measured_prev[..., :2], measured_prev[..., 2:4]
-        x_sim = torch.cat(
-            [
-                r_prev + cfg.dt * v_prev + self._b_pos * u_tt_prev,
-                v_prev + (cfg.dt / cfg.mass) * u_tt_prev,
-            ],
-            dim=-1,
-        )  # (E, n, 4) eq. sim
+        r_sim = r_prev + cfg.dt * v_prev
+        if self._b_pos is not None:
+            r_sim = r_sim + self._b_pos * u_tt_prev
+        v_sim = v_prev + (cfg.dt / cfg.mass) * u_tt_prev
+        x_sim = torch.cat([r_sim, v_sim], dim=-1)  # (E, n, 4) eq. sim
         e = x_sim - self._measured[..., :4]  # (E, n, 4) eq. displacement_vector
-        weighted = (self._beta * e).unbind(-1)
-        if cfg.reward_norm == "l1":
-            norm = weighted[0].abs() + weighted[1].abs() + weighted[2].abs() + weighted[3].abs()
-        else:
-            norm = torch.sqrt(
-                weighted[0] ** 2 + weighted[1] ** 2 + weighted[2] ** 2 + weighted[3] ** 2
-            )
-        r_err = self.target_position - self.position
+        weighted = self._beta * e
+        weighted = weighted.abs() if cfg.reward_norm == "l1" else weighted**2
+        norm = weighted[..., 0] + weighted[..., 1] + weighted[..., 2] + weighted[..., 3]
+        if cfg.reward_norm == "l2":
+            norm = torch.sqrt(norm)
+        r_err = self._r_d - self.position
         info = {
             "tracking": u_tt_prev,
             "compensation": f_c,
@@ -311,12 +307,12 @@ class SwarmEnv:
     @property
     def target_position(self) -> torch.Tensor:
         """r_d at the current step, (E, n, 2), m."""
-        return self.targets.at(self._step)[0]
+        return self._r_d
 
     @property
     def target_velocity(self) -> torch.Tensor:
         """v_d at the current step, (E, n, 2), m/s."""
-        return self.targets.at(self._step)[1].expand(-1, self.n, -1)
+        return self._v_d.expand(-1, self.n, -1)
 
     # ------------------------------------------------------------------ internals
 
@@ -356,10 +352,10 @@ class SwarmEnv:
         measured = torch.cat([self.position, self.velocity, p[..., None]], dim=-1)  # (E, n, 5)
         noise = self._noise.draw()
         self._measured = measured if noise is None else measured + noise
-        r_d, v_d, a_d = self.targets.at(self._step)
-        self._tracking_error = r_d - self._measured[..., :2]
+        self._r_d, self._v_d, a_d = self.targets.at(self._step)
+        self._tracking_error = self._r_d - self._measured[..., :2]
         self._u_tt = cfg.mass * (
-            cfg.kp * self._tracking_error + cfg.kd * (v_d - self._measured[..., 2:4]) + a_d
+            cfg.kp * self._tracking_error + cfg.kd * (self._v_d - self._measured[..., 2:4]) + a_d
         )  # (E, n, 2) N, eq. u_tt
 
     def _observe(self, e: torch.Tensor) -> Observation:

@@ -34,11 +34,14 @@ import os
 import subprocess
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 
 from windswarm.config import PROJECT_ROOT
+
+if TYPE_CHECKING:
+    from windswarm.agents.policy import Actor
 
 FORMAT = "windswarm-sac-1"
 
@@ -217,10 +220,23 @@ def training_state(nets: dict[str, Any], optimizers: dict[str, Any]) -> dict[str
     return state
 
 
+# settings a run may change between a save and its resumption
+RESUMABLE_CHANGES = frozenset(
+    {"total_timesteps", "log_every", "checkpoint_every", "eval_every", "num_threads", "device"}
+)
+
+
 def load_training_state(
-    path: str | Path, arch: dict[str, Any], nets: dict[str, Any], optimizers: dict[str, Any]
+    path: str | Path,
+    arch: dict[str, Any],
+    nets: dict[str, Any],
+    optimizers: dict[str, Any],
+    config: dict[str, Any],
 ) -> tuple[dict[str, Any], float]:
     """Load a resumable checkpoint into ``nets`` and ``optimizers`` (in place).
+
+    ``config`` is the run's training config; a save made under other settings (other
+    than :data:`RESUMABLE_CHANGES`) is refused with a :class:`CheckpointError`.
 
     Returns
     -------
@@ -230,6 +246,18 @@ def load_training_state(
         Training wall time before the save, from the sidecar (0 if unknown), s.
     """
     state = load_checkpoint(path, arch)["state"]
+    saved = state.get("config", {})
+    diff = [
+        key
+        for key in sorted(set(saved) | set(config))
+        if key not in RESUMABLE_CHANGES and saved.get(key) != config.get(key)
+    ]
+    if diff:
+        lines = "\n  ".join(f"{k}: saved {saved.get(k)!r}, now {config.get(k)!r}" for k in diff)
+        raise CheckpointError(
+            f"{path}: saved under other training settings; delete it (or pass --fresh) to "
+            f"start over:\n  {lines}"
+        )
     for name, obj in {**nets, **optimizers}.items():
         obj.load_state_dict(state[name])
     try:
@@ -239,7 +267,9 @@ def load_training_state(
     return state, wall
 
 
-def load_actor(path: str | Path, arch: dict[str, Any] | None = None):
+def load_actor(
+    path: str | Path, arch: dict[str, Any] | None = None
+) -> tuple[Actor, dict[str, Any]]:
     """The actor of a checkpoint (in eval mode), and the checkpoint's architecture.
 
     Returns

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 from functools import cache
 from pathlib import Path
@@ -27,6 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="checkpoint path, checkpoints/<model>/<name>.pt")
     p.add_argument("--curves", default=None, help="training-curve CSV (default: see above)")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: profile)")
+    p.add_argument("--n", type=int, default=None, help="robots per team (swarm.n override)")
+    p.add_argument("--k", type=int, default=None, help="neighbours (swarm.k override)")
     p.add_argument("--fresh", action="store_true", help="ignore and replace earlier saves")
     return p
 
@@ -37,6 +40,9 @@ def _log(message: str) -> None:
 
 def train(argv: list[str]) -> int:
     """Entry point of ``windswarm train``; returns the exit code."""
+    # waiting OpenMP threads sleep instead of spinning: with num_threads > 1 on shared
+    # cores, spinning threads slow an update ten-fold (effective only before torch loads)
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     args = _parser().parse_args(argv)
     from windswarm.agents.registry import get_spec
     from windswarm.swarm.config import SwarmConfig
@@ -49,7 +55,9 @@ def train(argv: list[str]) -> int:
         get_spec(args.model)
         config = load_config(args.config)
         cfg = section(config, "train", SACConfig)
+        team = {"n": args.n, "k": args.k}
         swarm_cfg = section(config, "swarm", SwarmConfig)
+        swarm_cfg = dataclasses.replace(swarm_cfg, **{k: v for k, v in team.items() if v})
     except (ConfigError, ValueError, TypeError) as exc:
         _log(f"windswarm train: {exc}")
         return 2

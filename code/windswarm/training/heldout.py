@@ -30,7 +30,7 @@ def position_error(
     controller.reset(env)
     errors = []
     for _ in range(swarm_cfg.episode_steps):
-        obs, _, _, _ = env.step(controller(obs))
-        errors.append((env.target_position - env.position).norm(dim=-1).mean())
+        obs, _, _, info = env.step(controller(obs))
+        errors.append(info["position_error"].mean())  # true ||r_d - r||, m
     actor.train()
     return float(torch.stack(errors).mean())

@@ -46,32 +46,37 @@ def check_finite(name: str, tensor: torch.Tensor, step: int) -> None:
 
 
 class Progress:
-    """Measures rates since the (re)start and prints one line per log interval.
+    """Measures rates over each log interval and prints one line per interval.
+
+    The ETA assumes the rate of the last interval (the random seed steps run faster).
 
     Parameters
     ----------
     total : int
         Transitions of the whole run.
-    start_step : int
-        Transitions already done (resume).
+    start_step, start_updates : int
+        Transitions and updates already done (resume).
     n, batch_size : int
         Robots per graph and graphs per update: node-samples per update = n * batch_size.
     log : callable
         Where lines go (``print`` to stderr in the CLI).
     """
 
-    def __init__(self, total: int, start_step: int, n: int, batch_size: int, log) -> None:
+    def __init__(
+        self, total: int, start_step: int, start_updates: int, n: int, batch_size: int, log
+    ) -> None:
         self.total, self.n, self.batch_size, self.log = total, n, batch_size, log
-        self.t0, self.step0, self.updates0 = time.perf_counter(), start_step, None
+        self._last = (time.perf_counter(), start_step, start_updates)
 
     def rates(self, step: int, updates: int) -> dict[str, float]:
-        """Transitions/s, updates/s and node-samples/s since the start of this process."""
-        if self.updates0 is None:
-            self.updates0 = 0
-        elapsed = max(time.perf_counter() - self.t0, 1e-9)
-        ups = (updates - self.updates0) / elapsed
+        """Transitions/s, updates/s and node-samples/s over the last log interval."""
+        t_last, step_last, updates_last = self._last
+        now = time.perf_counter()
+        elapsed = max(now - t_last, 1e-9)
+        ups = (updates - updates_last) / elapsed
+        self._last = (now, step, updates)
         return {
-            "charts/sps": (step - self.step0) / elapsed,
+            "charts/sps": (step - step_last) / elapsed,
             "charts/updates_per_s": ups,
             "charts/node_samples_per_s": ups * self.batch_size * self.n,
         }

@@ -76,8 +76,8 @@ class SACConfig:
     """Learn the temperature toward target_entropy (paper: learned)."""
     target_entropy: float | None = None
     """Target entropy of pi(. | s) per robot, nats; null: -dim(A) = -2 (code-as-run: -13)."""
-    aggregation: str = "sum"
-    """Neighbour aggregation of the graph layers: sum (paper's equation) or mean (code-as-run)."""
+    aggregation: str = "mean"
+    """Graph layers' neighbour term: mean (code-as-run; = sum with Theta2 / k) or sum (paper)."""
     normalize_obs: bool = True
     """Scale node inputs by mean/std fitted once on the random seed steps, then frozen."""
 
@@ -125,7 +125,7 @@ def train(
     from. Returns ``global_step``, ``updates``, ``wall_time_s`` and ``weights_sha256``;
     raises ``FloatingPointError`` naming the tensor and step if anything turns NaN or inf.
     """
-    # TRY NOT TO MODIFY: seeding, threads, environments
+    # PLUMBING: seeding, threads, environments
     spec = get_spec(model)
     if cfg.num_threads > 0:
         torch.set_num_threads(cfg.num_threads)
@@ -177,7 +177,9 @@ def train(
     resume_path, replay_path = ckpt.resume_paths(out)
     wall_time_before = 0.0
     if resume_path.exists():
-        state, wall_time_before = ckpt.load_training_state(resume_path, arch, nets, optimizers)
+        state, wall_time_before = ckpt.load_training_state(
+            resume_path, arch, nets, optimizers, asdict(cfg)
+        )
         with torch.no_grad():
             log_alpha.copy_(state["log_alpha"])
         alpha = log_alpha.exp().item()
@@ -188,7 +190,7 @@ def train(
         envs = make_envs(c["episodes"])
         log(f"resumed {resume_path} at global step {c['global_step']}")
     curve_writer = CurveWriter(curves, truncate_after=c["global_step"])
-    progress = Progress(cfg.total_timesteps, c["global_step"], n, batch_size, log)
+    progress = Progress(cfg.total_timesteps, c["global_step"], c["updates"], n, batch_size, log)
     t_start = time.perf_counter() - wall_time_before
 
     def save(path: Path, complete: bool, row: dict[str, float] | None = None) -> str:
@@ -198,6 +200,7 @@ def train(
             log_alpha=log_alpha.detach().clone(),
             rng=rng.get_state(),
             torch_rng=torch.get_rng_state(),
+            config=asdict(cfg),
             counters={**c, "row": row or {}},
         )
         meta_all = {
@@ -219,7 +222,7 @@ def train(
             meta=meta_all,
         )
 
-    # TRY NOT TO MODIFY: start the game
+    # PLUMBING: start the game
     obs = envs.reset()
     agent_io.reset(envs)
     x = agent_io.inputs(obs)  # (E, n, F) network input
@@ -234,7 +237,7 @@ def train(
                 graph = make_graph(obs.neighbors, n, rel_pos=obs.rel_pos)
                 actions, _, _ = actor.get_action(x, graph, rng)  # (E, n, 2)
 
-        # TRY NOT TO MODIFY: execute the game and log data.
+        # PLUMBING: execute the game and log data.
         next_obs, rewards, done, _ = envs.step(agent_io.compensation(actions))
         next_x = agent_io.inputs(next_obs)
         check_finite("reward from the simulator", rewards, c["global_step"])

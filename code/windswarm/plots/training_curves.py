@@ -1,0 +1,76 @@
+"""``figures/training_curves.pdf``: return, held-out error, critic loss and temperature.
+
+``python -m windswarm.plots.training_curves --curves results/train/*.csv --out
+figures/training_curves.pdf``; each CSV is one run ``{model}__seed{seed}.csv`` written by
+:mod:`windswarm.training.sac`. One colour per model, one line per seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from pathlib import Path
+
+from windswarm.plots import _style
+
+PANELS = (
+    ("charts/episode_return", "training return per robot"),
+    ("charts/eval_position_error", "held-out position error (m)"),
+    ("losses/qf_loss", "critic loss"),
+    ("losses/alpha", r"temperature $\alpha$"),
+)
+
+
+def read_curve(path: str | Path) -> dict[str, list[tuple[int, float]]]:
+    """Column -> [(global_step, value)] of one CSV, blank cells skipped."""
+    series: dict[str, list[tuple[int, float]]] = {key: [] for key, _ in PANELS}
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            for key in series:
+                if row.get(key):
+                    series[key].append((int(row["global_step"]), float(row[key])))
+    return series
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--curves", nargs="+", required=True, help="{model}__seed{seed}.csv")
+    parser.add_argument("--out", required=True, help="figures/training_curves.pdf")
+    args = parser.parse_args(argv)
+
+    fig, axes = _style.figure(_style.TEXT_WIDTH, 0.5, nrows=2, ncols=2, sharex=True)
+    labelled: set[str] = set()
+    for path in sorted(args.curves):
+        model = Path(path).stem.split("__seed")[0]
+        color = _style.METHOD_COLORS.get(model)
+        label = None if model in labelled else model
+        labelled.add(model)
+        for ax, (key, _) in zip(axes.flat, PANELS, strict=True):
+            points = read_curve(path)[key]
+            if points:
+                steps, values = zip(*points, strict=True)
+                ax.plot(
+                    steps,
+                    values,
+                    color=color,
+                    alpha=0.8,
+                    label=label,
+                    marker="o" if key == "charts/eval_position_error" else None,
+                    ms=2,
+                )
+    for ax, (key, title) in zip(axes.flat, PANELS, strict=True):
+        ax.set_ylabel(title)
+        if key in ("losses/qf_loss", "losses/alpha"):
+            ax.set_yscale("log")
+    for ax in axes[-1]:
+        ax.set_xlabel("transitions (team graphs)")
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+    axes.flat[0].legend(ncols=max(1, math.ceil(len(labelled) / 4)))
+    _style.save(fig, args.out)
+    print(f"{args.out}: {len(args.curves)} run(s) of {len(labelled)} model(s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

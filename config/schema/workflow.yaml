@@ -1,0 +1,27 @@
+type: object
+additionalProperties: false
+description: What the Snakemake workflow trains and evaluates (read only by rules/*.smk).
+properties:
+  train_seeds:
+    type: array
+    items: {type: integer, minimum: 0}
+    minItems: 1
+    description: Training seeds of every ablation model of the paper (Table I, Fig. 8).
+    default: [0, 1, 2]
+  extra_seeds:
+    type: array
+    items: {type: integer, minimum: 0}
+    minItems: 1
+    description: Training seeds of the learned variants beyond the paper.
+    default: [0]
+  sensitivity_seeds:
+    type: array
+    items: {type: integer, minimum: 0}
+    minItems: 1
+    description: Training seeds of the sensitivity models (k and formation-size sweeps).
+    default: [0]
+  extra_models:
+    type: array
+    items: {type: string, enum: [residual_dob, full_prevcomp, mlp_base_prevcomp]}
+    description: Learned variants beyond the paper added to the ablation table and figure.
+    default: [residual_dob, full_prevcomp, mlp_base_prevcomp]
