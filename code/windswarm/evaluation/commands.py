@@ -17,7 +17,7 @@ import json
 import sys
 from pathlib import Path
 
-from windswarm.config import PROJECT_ROOT, ConfigError, load_config, section
+from windswarm.config import ConfigError, load_config, section
 
 # simulator settings an evaluation may set differently from the checkpoint's training
 VARIED = ("n", "k", "episode_steps", "controller", "state_prev_compensation")
@@ -136,7 +136,7 @@ def evaluate(argv: list[str]) -> int:
         _log(f"windswarm evaluate: --variables: position_error and any of {choices}")
         return 2
     device = cfg.device if cfg.device == "cpu" or torch.cuda.is_available() else "cpu"
-    data_dir = args.data_dir or PROJECT_ROOT / config.get("wind_dir", "wind_data")
+    data_dir = args.data_dir or Path(config["wind_dir"])  # relative to the working dir
     if cfg.num_threads > 0:
         torch.set_num_threads(cfg.num_threads)
     winds = load_wind_split(data_dir, cfg.split, device=device)

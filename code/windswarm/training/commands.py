@@ -17,7 +17,7 @@ import sys
 from functools import cache
 from pathlib import Path
 
-from windswarm.config import PROJECT_ROOT, ConfigError, config_digest, load_config, section
+from windswarm.config import ConfigError, config_digest, load_config, section
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -73,8 +73,9 @@ def train(argv: list[str]) -> int:
         _log(f"windswarm train: {out} exists; nothing to do (--fresh to train again)")
         return 0
 
-    wind_dir = PROJECT_ROOT / config.get("wind_dir", "wind_data")
-    results_dir = PROJECT_ROOT / config.get("results_dir", "results")
+    # profile paths are relative to the working directory (the project root for Snakemake)
+    wind_dir = Path(config["wind_dir"])
+    results_dir = Path(config["results_dir"])
     curves = Path(args.curves or results_dir / "train" / f"{run_name(args.model, cfg.seed)}.csv")
     device = cfg.device if cfg.device == "cpu" or _cuda() else "cpu"
 
