@@ -60,9 +60,10 @@ def rollout(argv: list[str]) -> int:
     ds.attrs.update(profile=config.get("profile", ""), seed=seed, split=args.split)
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    ds.to_netcdf(args.out, engine="netcdf4")
+    encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars}
+    ds.to_netcdf(args.out, engine="netcdf4", encoding=encoding)
     err = ds["position_error"].mean(("episode", "robot"))  # (time,) m
-    times = range(0, int(err["time"][-1]) + 1, 10)
+    times = range(0, round(float(err["time"][-1])) + 1, 10)
     marks = [f"{t} s {float(err.sel(time=t, method='nearest')):.3f}" for t in times]
     print(f"{cfg.controller}: mean position error {float(err.mean()):.4f} m; " + ", ".join(marks))
     print(f"wrote {args.out}")

@@ -142,7 +142,7 @@ class WindBank:
         cols = torch.stack([ix0, ix1, ix0, ix1], -1)
         nodes = rows + cols  # (E, n, 4)
         flat = (frames.unsqueeze(-1) + nodes.unsqueeze(2)).reshape(E, n * 8)  # (E, n*8)
-        corners = self._flat[flat].view(E, n, 8, 3)
+        corners = self._flat.index_select(0, flat.view(-1)).view(E, n, 8, 3)
         wx, wy = wx.squeeze(-1), wy.squeeze(-1)
         w_space = torch.stack([(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy], -1)
         wt = wt.view(E, 1, 1)
