@@ -18,7 +18,7 @@ COLORS = {
     "integral": "tab:olive",
     "residual_dob": "tab:cyan",
     "full_prevcomp": "tab:pink",
-    "mlp_base_prevcomp": "#e377c2",
+    "mlp_base_prevcomp": "goldenrod",
 }
 ESTIMATOR_NAMES = {"mean": "mean", "iqm": "IQM"}
 

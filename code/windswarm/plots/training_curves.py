@@ -12,7 +12,7 @@ import csv
 import math
 from pathlib import Path
 
-from windswarm.plots import _style
+from windswarm.plots import _methods, _style
 
 PANELS = (
     ("charts/episode_return", "training return per robot"),
@@ -40,11 +40,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     fig, axes = _style.figure(_style.TEXT_WIDTH, 0.5, nrows=2, ncols=2, sharex=True)
+    fig.subplots_adjust(wspace=0.3)
     labelled: set[str] = set()
     for path in sorted(args.curves):
         model = Path(path).stem.split("__seed")[0]
-        color = _style.METHOD_COLORS.get(model)
-        label = None if model in labelled else model
+        color = _methods.color(model)
+        label = None if model in labelled else _methods.label(model)
         labelled.add(model)
         for ax, (key, _) in zip(axes.flat, PANELS, strict=True):
             points = read_curve(path)[key]
@@ -66,7 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     for ax in axes[-1]:
         ax.set_xlabel("transitions (team graphs)")
         ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
-    axes.flat[0].legend(ncols=max(1, math.ceil(len(labelled) / 4)))
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 1.0),
+               ncols=max(1, math.ceil(len(labels) / 2)), frameon=False)  # fmt: skip
     _style.save(fig, args.out)
     print(f"{args.out}: {len(args.curves)} run(s) of {len(labelled)} model(s)")
     return 0
