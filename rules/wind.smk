@@ -1,4 +1,5 @@
 # ---- wind: fluidsim runs -> CF netCDF files, index, checksums, figures
+import os
 
 
 rule generate_wind:
@@ -27,8 +28,10 @@ rule index_wind:
         sums=f"{WIND_DIR}/SHA256SUMS",
     log:
         f"{RESULTS}/logs/index_wind.log",
+    params:
+        data_dir=lambda w, output: os.path.dirname(output.index),
     shell:
-        "windswarm index-wind {input} --data-dir {WIND_DIR} > {log} 2>&1"
+        "windswarm index-wind {input} --data-dir {params.data_dir} > {log} 2>&1"
 
 
 rule verify_wind:
@@ -39,8 +42,10 @@ rule verify_wind:
         f"{RESULTS}/wind_verified.txt",
     log:
         f"{RESULTS}/logs/verify_wind.log",
+    params:
+        data_dir=lambda w, input: os.path.dirname(input.index),
     shell:
-        "windswarm verify {WIND_DIR} > {output} 2> {log}"
+        "windswarm verify {params.data_dir} > {output} 2> {log}"
 
 
 rule verify_wind_field:
@@ -54,8 +59,10 @@ rule verify_wind_field:
         f"{RESULTS}/verified/wind_{{id}}.ok",
     log:
         f"{RESULTS}/logs/verify_wind/{{id}}.log",
+    params:
+        data_dir=lambda w, input: os.path.dirname(input.index),
     shell:
-        "windswarm verify {WIND_DIR} --ids {wildcards.id} > {output} 2> {log}"
+        "windswarm verify {params.data_dir} --ids {wildcards.id} > {output} 2> {log}"
 
 
 rule plot_re_evolution:
@@ -66,8 +73,10 @@ rule plot_re_evolution:
         "figures/re_evolution.pdf",
     log:
         f"{RESULTS}/logs/plot_re_evolution.log",
+    params:
+        data_dir=lambda w, input: os.path.dirname(input.index),
     shell:
-        "windswarm plot-re-evolution --data-dir {WIND_DIR} --out {output} > {log} 2>&1"
+        "windswarm plot-re-evolution --data-dir {params.data_dir} --out {output} > {log} 2>&1"
 
 
 rule plot_wind_snapshots:
