@@ -2,7 +2,7 @@
 # (config/slurm) or a GPU; `device: cuda` is honoured when a GPU is present.
 profile: paper
 seed: 0
-device: cpu
+device: cuda  # falls back to the CPU (with a log line) where no GPU is present
 wind_dir: wind_data/paper
 checkpoint_dir: checkpoints/paper
 results_dir: results/paper

@@ -93,6 +93,23 @@ def learned_curves():
     return [f"{RESULTS}/train/{m}__seed{s}.csv" for m in models for s in seeds_of(m)]
 
 
+def sensitivity_checkpoints():
+    ks = [
+        sensitivity_checkpoint("k", k, s) for k in EVAL["k_values"] for s in SENS_SEEDS
+    ]
+    ns = [
+        sensitivity_checkpoint("n", n, s) for n in EVAL["n_values"] for s in SENS_SEEDS
+    ]
+    return sorted(set(ks + ns))
+
+
+def all_checkpoints():
+    ablation = [
+        f"{CKPT}/{m}/seed{s}.pt" for m in PAPER_LEARNED + BEYOND for s in seeds_of(m)
+    ]
+    return sorted(set(ablation + sensitivity_checkpoints()))
+
+
 EXPERIMENT_1 = learned_results(["full"]) + classical_results(["tracking"])
 ABLATION = learned_results(PAPER_LEARNED + BEYOND) + classical_results()
 
@@ -111,4 +128,5 @@ def get_final_output():
         "figures/sensitivity_formation.pdf",
         "figures/ablation.pdf",
         "figures/ablation_table.md",
+        f"{CKPT}/SHA256SUMS",
     ]

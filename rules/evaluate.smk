@@ -58,3 +58,20 @@ rule evaluate_sensitivity_n:
         "windswarm evaluate --config {params.config} --method full --checkpoint {input.ckpt}"
         " --n {wildcards.ntest} --name train{wildcards.ntrain}_test{wildcards.ntest}"
         " --variables position_error --out {output.nc} > {log} 2>&1"
+
+
+rule ship_checkpoints:
+    # SHA256SUMS of every checkpoint, and per-episode reference numbers of the ablation's
+    input:
+        ckpts=all_checkpoints(),
+        evals=learned_results(PAPER_LEARNED + BEYOND),
+    output:
+        sums=f"{CKPT}/SHA256SUMS",
+        reference=f"{CKPT}/reference_eval.json",
+    log:
+        f"{RESULTS}/logs/ship_checkpoints.log",
+    params:
+        folder=lambda w, output: os.path.dirname(output.sums),
+    shell:
+        "windswarm ship-checkpoints --checkpoint-dir {params.folder} --results {input.evals}"
+        " > {log} 2>&1"

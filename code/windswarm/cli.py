@@ -23,6 +23,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("windswarm.training.commands:train", "train a SAC agent"),
     "plot-training-curves": ("windswarm.plots.training_curves:main", "figures/training_curves.pdf"),
     "evaluate": ("windswarm.evaluation.commands:evaluate", "frozen evaluation of a method"),
+    "ship-checkpoints": (
+        "windswarm.evaluation.reference:main",
+        "checkpoints/SHA256SUMS and reference_eval.json",
+    ),
     "ablation-table": ("windswarm.evaluation.table:main", "figures/ablation_table.*"),
     "plot-position-velocity-error": (
         "windswarm.plots.position_velocity_error:main",

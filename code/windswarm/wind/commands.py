@@ -79,6 +79,8 @@ def verify(argv: list[str]) -> int:
     parser.add_argument("--ids", type=int, nargs="*", help="only these field ids")
     parser.add_argument("--split", choices=["train", "test"], help="only this split")
     parser.add_argument("--shallow", action="store_true", help="skip the content hashes")
+    parser.add_argument("--checkpoints", type=Path, metavar="DIR",
+                        help="also check DIR/SHA256SUMS (shipped checkpoints)")  # fmt: skip
     args = parser.parse_args(argv)
     from windswarm.wind.dataset import split_ids, verify_directory
 
@@ -86,10 +88,15 @@ def verify(argv: list[str]) -> int:
     if args.split:
         ids = split_ids(args.data_dir, args.split)
     problems = verify_directory(args.data_dir, ids=ids, deep=not args.shallow)
+    if args.checkpoints is not None:
+        from windswarm.integrity import check_sums
+
+        problems += check_sums(args.checkpoints)
     for problem in problems:
         print(problem, file=sys.stderr)
     if problems:
         print(f"verify: {len(problems)} problem(s) in {args.data_dir}", file=sys.stderr)
         return 1
-    print(f"verify: {args.data_dir} OK")
+    checked = f" and {args.checkpoints}" if args.checkpoints is not None else ""
+    print(f"verify: {args.data_dir}{checked} OK")
     return 0

@@ -30,6 +30,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from windswarm.integrity import (
+    SUMS_NAME,
+    ManifestError,
+    atomic_write_text,
+    file_sha256,
+    read_sums,
+)
 from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
 from windswarm.wind.generate import FieldResult
 
@@ -37,7 +44,6 @@ DATA_VARIABLES = ("u", "v", "p", "vorticity", "reynolds_number")
 HASHED_VARIABLES = ("time", "y", "x") + DATA_VARIABLES
 INDEX_NAME = "index.csv"
 NOMINAL_EPOCH = "2000-01-01 00:00:00"  # CF time needs an epoch; only differences are meaningful
-SUMS_NAME = "SHA256SUMS"
 INDEX_COLUMNS = (
     "id", "seed", "split", "scale", "sim_grid", "store_grid", "n_frames", "frame_period_s",
     "forcing_rate_m2_s3", "viscosity_m2_s", "sha256", "content_hash", "bytes",
@@ -200,14 +206,6 @@ def content_hash(ds: xr.Dataset) -> str:
     return h.hexdigest()
 
 
-def file_sha256(path: str | Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def index_row(path: Path) -> dict[str, object]:
     with open_field(path) as ds:
         a = ds.attrs
@@ -231,12 +229,6 @@ def index_row(path: Path) -> dict[str, object]:
         }
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def compute_index(paths: list[str | Path]) -> list[dict[str, object]]:
     """Index rows of ``paths``, sorted by id."""
     return sorted((index_row(Path(p)) for p in paths), key=lambda r: r["id"])
@@ -248,9 +240,9 @@ def write_index(paths: list[str | Path], data_dir: str | Path) -> list[dict[str,
     rows = compute_index(paths)
     lines = [",".join(INDEX_COLUMNS)]
     lines += [",".join(str(r[c]) for c in INDEX_COLUMNS) for r in rows]
-    _atomic_write_text(data_dir / INDEX_NAME, "\n".join(lines) + "\n")
+    atomic_write_text(data_dir / INDEX_NAME, "\n".join(lines) + "\n")
     sums = "".join(f"{r['sha256']}  {field_path(int(r['id']), '.').name}\n" for r in rows)
-    _atomic_write_text(data_dir / SUMS_NAME, sums)
+    atomic_write_text(data_dir / SUMS_NAME, sums)
     return rows
 
 
@@ -297,16 +289,6 @@ def split_ids(data_dir: str | Path, split: str) -> list[int]:
     return ids
 
 
-def _read_sums(path: Path) -> dict[str, str]:
-    sums = {}
-    for number, line in enumerate(path.read_text().splitlines(), 1):
-        parts = line.split()
-        if len(parts) != 2 or len(parts[0]) != 64:
-            raise WindFileError(f"{path}:{number}: not a `sha256sum` line: {line!r}")
-        sums[parts[1].lstrip("*")] = parts[0]
-    return sums
-
-
 def verify_directory(
     data_dir: str | Path, ids: list[int] | None = None, deep: bool = True
 ) -> list[str]:
@@ -334,8 +316,8 @@ def verify_directory(
     if not sums_path.is_file():
         return [f"{sums_path}: checksum manifest not found"]
     try:
-        sums = _read_sums(sums_path)
-    except WindFileError as exc:
+        sums = read_sums(sums_path)
+    except ManifestError as exc:
         return [str(exc)]
     for field_id in ids if ids is not None else sorted(rows):
         path = field_path(field_id, data_dir)
