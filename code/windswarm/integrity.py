@@ -54,17 +54,21 @@ def write_sums(folder: str | Path, files: list[str | Path]) -> Path:
     return folder / SUMS_NAME
 
 
+def load_sums(folder: str | Path) -> tuple[dict[str, str], list[str]]:
+    """``folder/SHA256SUMS`` as (sums, []), or ({}, [the problem]) when it is missing or bad."""
+    manifest = Path(folder) / SUMS_NAME
+    if not manifest.is_file():
+        return {}, [f"{manifest}: checksum manifest not found"]
+    try:
+        return read_sums(manifest), []
+    except ManifestError as exc:
+        return {}, [str(exc)]
+
+
 def check_sums(folder: str | Path) -> list[str]:
     """Problems (one message per file, naming it) of the files listed in ``folder/SHA256SUMS``."""
     folder = Path(folder)
-    manifest = folder / SUMS_NAME
-    if not manifest.is_file():
-        return [f"{manifest}: checksum manifest not found"]
-    try:
-        sums = read_sums(manifest)
-    except ManifestError as exc:
-        return [str(exc)]
-    problems = []
+    sums, problems = load_sums(folder)
     for rel, digest in sums.items():
         path = folder / rel
         if not path.is_file():

@@ -32,10 +32,9 @@ import xarray as xr
 
 from windswarm.integrity import (
     SUMS_NAME,
-    ManifestError,
     atomic_write_text,
     file_sha256,
-    read_sums,
+    load_sums,
 )
 from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
 from windswarm.wind.generate import FieldResult
@@ -307,18 +306,13 @@ def verify_directory(
         One message per problem, each naming the file; empty when all is well.
     """
     data_dir = Path(data_dir)
-    problems: list[str] = []
     try:
         rows = {int(r["id"]): r for r in read_index(data_dir)}
     except WindFileError as exc:
         return [str(exc)]
-    sums_path = data_dir / SUMS_NAME
-    if not sums_path.is_file():
-        return [f"{sums_path}: checksum manifest not found"]
-    try:
-        sums = read_sums(sums_path)
-    except ManifestError as exc:
-        return [str(exc)]
+    sums, problems = load_sums(data_dir)
+    if problems:
+        return problems
     for field_id in ids if ids is not None else sorted(rows):
         path = field_path(field_id, data_dir)
         row = rows.get(field_id)
