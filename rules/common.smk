@@ -32,6 +32,8 @@ wildcard_constraints:
 
 
 TRAIN_IDS = [i for i in FIELD_IDS if i not in TEST_IDS]
+# a committed index.csv (the default profile's) is the reference the files must match
+RECORDED_INDEX = Path(WIND_DIR, "index.csv").is_file()
 
 
 def wind_files(ids=FIELD_IDS):
@@ -65,6 +67,21 @@ wildcard_constraints:
     value=r"\d+",
 
 
+def training_inputs(checkpoint):
+    """The training winds, unless ``checkpoint`` (a shipped one) is already there.
+
+    An existing checkpoint gets no inputs, so no regenerated wind makes Snakemake retrain
+    it; delete the checkpoint to train it again.
+    """
+
+    def inputs(wildcards):
+        if Path(checkpoint.format(**wildcards)).is_file():
+            return []
+        return [f"{WIND_DIR}/index.csv"] + verified_winds(TRAIN_IDS)
+
+    return inputs
+
+
 def seeds_of(model):
     return TRAIN_SEEDS if model in PAPER_LEARNED else EXTRA_SEEDS
 
@@ -90,7 +107,7 @@ def classical_results(controllers=None):
 
 def learned_curves():
     models = PAPER_LEARNED + BEYOND
-    return [f"{RESULTS}/train/{m}__seed{s}.csv" for m in models for s in seeds_of(m)]
+    return [f"{CKPT}/{m}/seed{s}.curves.csv" for m in models for s in seeds_of(m)]
 
 
 def sensitivity_checkpoints():
@@ -118,6 +135,7 @@ def get_final_output():
     return [
         f"{WIND_DIR}/index.csv",
         f"{RESULTS}/wind_verified.txt",
+        *([f"{RESULTS}/wind_index_checked.txt"] if RECORDED_INDEX else []),
         "figures/re_evolution.pdf",
         "figures/wind_snapshots.pdf",
         "figures/scenario.pdf",

@@ -1,17 +1,16 @@
 # ---- training: SAC agents (windswarm.training), one checkpoint per model and seed
 #
-# Inputs are ancient(): shipped checkpoints are never retrained because the winds they
-# were trained on were regenerated (and verified) later; delete a checkpoint to retrain.
+# A checkpoint that exists (a shipped one) has no inputs: it is never retrained because
+# the winds it was trained on were regenerated later. Delete it to train it again.
 
 
 rule train_agent:
     input:
-        ancient(verified_winds(TRAIN_IDS)),
-        index=ancient(f"{WIND_DIR}/index.csv"),
+        training_inputs(f"{CKPT}/{{model}}/seed{{seed}}.pt"),
     output:
         pt=f"{CKPT}/{{model}}/seed{{seed}}.pt",
         sidecar=f"{CKPT}/{{model}}/seed{{seed}}.json",
-        curves=f"{RESULTS}/train/{{model}}__seed{{seed}}.csv",
+        curves=f"{CKPT}/{{model}}/seed{{seed}}.curves.csv",
     log:
         f"{RESULTS}/logs/train_agent/{{model}}__seed{{seed}}.log",
     benchmark:
@@ -31,12 +30,11 @@ rule train_agent:
 rule train_sensitivity:
     # the full model trained with another neighbourhood (k) or team size (n)
     input:
-        ancient(verified_winds(TRAIN_IDS)),
-        index=ancient(f"{WIND_DIR}/index.csv"),
+        training_inputs(f"{CKPT}/full_{{team}}{{value}}/seed{{seed}}.pt"),
     output:
         pt=f"{CKPT}/full_{{team}}{{value}}/seed{{seed}}.pt",
         sidecar=f"{CKPT}/full_{{team}}{{value}}/seed{{seed}}.json",
-        curves=f"{RESULTS}/train/full_{{team}}{{value}}__seed{{seed}}.csv",
+        curves=f"{CKPT}/full_{{team}}{{value}}/seed{{seed}}.curves.csv",
     log:
         f"{RESULTS}/logs/train_sensitivity/full_{{team}}{{value}}__seed{{seed}}.log",
     benchmark:

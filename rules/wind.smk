@@ -20,18 +20,38 @@ rule generate_wind:
         " --out {output.nc} > {log} 2>&1"
 
 
-rule index_wind:
-    input:
-        wind_files(),
-    output:
-        index=f"{WIND_DIR}/index.csv",
-        sums=f"{WIND_DIR}/SHA256SUMS",
-    log:
-        f"{RESULTS}/logs/index_wind.log",
-    params:
-        data_dir=lambda w, output: os.path.dirname(output.index),
-    shell:
-        "windswarm index-wind {input} --data-dir {params.data_dir} > {log} 2>&1"
+if RECORDED_INDEX:
+
+    # a recorded (committed) index is the reference: regenerated files are checked
+    # against it, and single targets need only the fields they use, not the index rule
+    rule check_wind_index:
+        input:
+            nc=wind_files(),
+            index=f"{WIND_DIR}/index.csv",
+            sums=f"{WIND_DIR}/SHA256SUMS",
+        output:
+            f"{RESULTS}/wind_index_checked.txt",
+        log:
+            f"{RESULTS}/logs/check_wind_index.log",
+        params:
+            data_dir=lambda w, input: os.path.dirname(input.index),
+        shell:
+            "windswarm index-wind {input.nc} --data-dir {params.data_dir} > {output} 2> {log}"
+
+else:
+
+    rule index_wind:
+        input:
+            wind_files(),
+        output:
+            index=f"{WIND_DIR}/index.csv",
+            sums=f"{WIND_DIR}/SHA256SUMS",
+        log:
+            f"{RESULTS}/logs/index_wind.log",
+        params:
+            data_dir=lambda w, output: os.path.dirname(output.index),
+        shell:
+            "windswarm index-wind {input} --data-dir {params.data_dir} > {log} 2>&1"
 
 
 rule verify_wind:

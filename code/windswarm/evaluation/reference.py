@@ -3,7 +3,7 @@
 ``windswarm ship-checkpoints --checkpoint-dir checkpoints --results results/eval/*/seed*.nc``
 writes, into the checkpoint folder,
 
-- ``SHA256SUMS``: the sha256 of every checkpoint and sidecar (``windswarm verify
+- ``SHA256SUMS``: the sha256 of every checkpoint, sidecar and training curve (``windswarm verify
   --checkpoints checkpoints`` checks it);
 - ``reference_eval.json``: for each evaluated checkpoint, its sha256 and the mean
   position error (m) of every protocol episode with the episode's wind field, so that a
@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     folder = args.checkpoint_dir
-    shipped = sorted(p for p in folder.rglob("*") if p.suffix in (".pt", ".json")
+    shipped = sorted(p for p in folder.rglob("*") if p.suffix in (".pt", ".json", ".csv")
                      and ".resume" not in p.name and p.name != REFERENCE_NAME)  # fmt: skip
     reference = {}
     for path in sorted(args.results):

@@ -1,8 +1,9 @@
 """``figures/training_curves.pdf``: return, held-out error, critic loss and temperature.
 
-``python -m windswarm.plots.training_curves --curves results/train/*.csv --out
-figures/training_curves.pdf``; each CSV is one run ``{model}__seed{seed}.csv`` written by
-:mod:`windswarm.training.sac`. One colour per model, one line per seed.
+``windswarm plot-training-curves --curves checkpoints/*/seed*.curves.csv --out
+figures/training_curves.pdf``; each CSV is one run written by :mod:`windswarm.training.sac`
+(``checkpoints/<model>/seed<s>.curves.csv``, or ``{model}__seed{seed}.csv``). One colour
+per model, one line per seed.
 """
 
 from __future__ import annotations
@@ -43,7 +44,11 @@ def main(argv: list[str] | None = None) -> int:
     fig.subplots_adjust(wspace=0.3)
     labelled: set[str] = set()
     for path in sorted(args.curves):
-        model = Path(path).stem.split("__seed")[0]
+        path = Path(path)
+        # checkpoints/<model>/seed<s>.curves.csv (workflow) or <model>__seed<s>.csv
+        model = (
+            path.parent.name if path.name.endswith(".curves.csv") else path.stem.split("__seed")[0]
+        )
         color = _methods.color(model)
         label = None if model in labelled else _methods.label(model)
         labelled.add(model)

@@ -63,8 +63,6 @@ def index_wind(argv: list[str]) -> int:
             message = "the recorded files are kept (use --force to replace them)"
             print(f"index-wind: {len(problems)} difference(s); {message}", file=sys.stderr)
             return 1
-        for name in (dataset.INDEX_NAME, dataset.SUMS_NAME):
-            (args.data_dir / name).touch()  # newer than the files, for Snakemake
         print(f"{len(args.files)} fields match the recorded index in {args.data_dir}")
         return 0
     rows = dataset.write_index(args.files, args.data_dir)

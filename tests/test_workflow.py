@@ -1,0 +1,56 @@
+"""The Snakemake DAG: single targets plan only what they need; shipped models are reused."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from windswarm.config import PROJECT_ROOT, load_config, section
+from windswarm.wind.config import WindConfig
+
+DEFAULT = PROJECT_ROOT / "config" / "default.yaml"
+
+
+def plan(workdir: Path, target: str, profile: Path = DEFAULT) -> dict[str, int]:
+    """Rule -> job count of ``snakemake -n <target>`` run in ``workdir``."""
+    snakemake = shutil.which("snakemake") or f"{sys.executable} -m snakemake"
+    cmd = [*snakemake.split(), "-n", "--snakefile", str(PROJECT_ROOT / "Snakefile"),
+           "--directory", str(workdir), f"--configfile={profile}", target]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    table = out.stdout.split("Job stats:", 1)[1].split("\n\n", 1)[0]
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)}
+
+
+@pytest.fixture
+def workdir(tmp_path):
+    """A fresh working directory holding the committed wind manifests, as a clean clone."""
+    (tmp_path / "wind_data").mkdir()
+    for name in ("index.csv", "SHA256SUMS"):
+        shutil.copy(PROJECT_ROOT / "wind_data" / name, tmp_path / "wind_data" / name)
+    return tmp_path
+
+
+def test_ablation_figure_plans_only_its_own_jobs(workdir):
+    jobs = plan(workdir, "figures/ablation.pdf")
+    jobs.pop("total")
+    assert set(jobs) == {"generate_wind", "verify_wind_field", "train_agent",
+                         "evaluate_agent", "evaluate_classical", "plot_ablation"}  # fmt: skip
+    assert jobs["plot_ablation"] == 1
+    assert jobs["train_agent"] == jobs["evaluate_agent"] == 18  # 5 x 3 seeds + 3 variants
+    assert jobs["evaluate_classical"] == 3
+
+
+def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):
+    shutil.copytree(PROJECT_ROOT / "checkpoints", workdir / "checkpoints")
+    jobs = plan(workdir, "figures/ablation.pdf")
+    wind = section(load_config(DEFAULT), "wind", WindConfig)
+    # only the 10 test winds are regenerated and checked against the committed index
+    assert jobs.get("generate_wind") == jobs.get("verify_wind_field") == len(wind.test_ids())
+    assert "train_agent" not in jobs and "check_wind_index" not in jobs
+    assert jobs["evaluate_agent"] == 18
