@@ -1,0 +1,80 @@
+"""The shipped default-profile checkpoints reproduce their shipped numbers.
+
+Regenerates one test wind field of the default profile with fluidsim (~30 s), checks it
+against the committed ``wind_data/index.csv`` and ``SHA256SUMS``, runs the frozen
+evaluation of the shipped full model on that field's episodes and compares each
+episode's mean position error with ``checkpoints/reference_eval.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from windswarm.agents.controller import LearnedController
+from windswarm.agents.registry import get_spec
+from windswarm.cli import main as cli
+from windswarm.config import CONFIG_DIR, PROJECT_ROOT, load_config, section
+from windswarm.evaluation.protocol import EvalConfig, episode_seed, protocol_swarm
+from windswarm.integrity import check_sums, read_sums
+from windswarm.swarm import SwarmConfig, SwarmEnv, rollout
+from windswarm.wind import WindBank
+from windswarm.wind.config import WindConfig
+from windswarm.wind.dataset import field_path, verify_directory, write_field
+from windswarm.wind.generate import simulate_field
+
+CHECKPOINTS = PROJECT_ROOT / "checkpoints"
+REFERENCE = json.loads((CHECKPOINTS / "reference_eval.json").read_text())
+MODEL, CHECKPOINT = "full", "full/seed0.pt"
+
+
+def test_shipped_checkpoints_match_their_manifest():
+    listed = read_sums(CHECKPOINTS / "SHA256SUMS")
+    assert CHECKPOINT in listed and "reference_eval.json" in listed
+    assert check_sums(CHECKPOINTS) == []
+
+
+@pytest.fixture(scope="module")
+def regenerated_test_field(tmp_path_factory):
+    config = load_config(CONFIG_DIR / "default.yaml")
+    wind = section(config, "wind", WindConfig)
+    field_id = wind.test_ids()[0]
+    data_dir = tmp_path_factory.mktemp("default_wind")
+    for name in ("index.csv", "SHA256SUMS"):
+        shutil.copy(PROJECT_ROOT / "wind_data" / name, data_dir / name)
+    write_field(simulate_field(wind, field_id), wind, field_path(field_id, data_dir))
+    return config, field_id, data_dir
+
+
+def test_regenerated_default_field_matches_the_committed_index(regenerated_test_field, capsys):
+    _, field_id, data_dir = regenerated_test_field
+    assert verify_directory(data_dir, ids=[field_id]) == []
+    args = ["verify", str(data_dir), "--ids", str(field_id), "--checkpoints", str(CHECKPOINTS)]
+    assert cli(args) == 0
+
+
+def test_shipped_full_model_reproduces_its_numbers_on_one_test_field(regenerated_test_field):
+    config, field_id, data_dir = regenerated_test_field
+    reference = REFERENCE[CHECKPOINT]
+    episodes = {int(e): v for e, v in reference["episodes"].items() if v["field_id"] == field_id}
+    assert episodes, f"no reference episode in field {field_id}"
+
+    eval_cfg = section(config, "evaluation", EvalConfig)
+    swarm = protocol_swarm(section(config, "swarm", SwarmConfig), eval_cfg,
+                           get_spec(MODEL).prev_compensation)  # fmt: skip
+    assert episode_seed(eval_cfg.seed) == reference["episode_seed"]
+    controller = LearnedController.from_checkpoint(CHECKPOINTS / CHECKPOINT)
+    winds = WindBank.from_files([field_path(field_id, data_dir)])
+    torch.set_num_threads(1)
+    for episode, expected in sorted(episodes.items()):
+        # episode e of the protocol is environment e of its batch: run it alone
+        env = SwarmEnv(swarm, winds, 1, reference["episode_seed"], first_env=episode)
+        record = rollout(env, controller, fields=torch.zeros(1, dtype=torch.long))
+        error = float(record["position_error"].mean())
+        # batch size changes BLAS blocking in the last bits, nothing more
+        assert error == pytest.approx(expected["position_error_m"], rel=1e-4), episode
+        assert np.isfinite(error)
