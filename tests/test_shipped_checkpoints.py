@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 import torch
 
-from windswarm.agents.controller import LearnedController
 from windswarm.agents.registry import get_spec
 from windswarm.cli import main as cli
 from windswarm.config import CONFIG_DIR, PROJECT_ROOT, load_config, section
 from windswarm.evaluation.protocol import EvalConfig, episode_seed, protocol_swarm
 from windswarm.integrity import check_sums, read_sums
 from windswarm.swarm import SwarmConfig, SwarmEnv, rollout
+from windswarm.training.checkpoint import load_controller
 from windswarm.wind import WindBank
 from windswarm.wind.config import WindConfig
 from windswarm.wind.dataset import field_path, verify_directory, write_field
@@ -67,7 +67,7 @@ def test_shipped_full_model_reproduces_its_numbers_on_one_test_field(regenerated
     swarm = protocol_swarm(section(config, "swarm", SwarmConfig), eval_cfg,
                            get_spec(MODEL).prev_compensation)  # fmt: skip
     assert episode_seed(eval_cfg.seed) == reference["episode_seed"]
-    controller = LearnedController.from_checkpoint(CHECKPOINTS / CHECKPOINT)
+    controller = load_controller(CHECKPOINTS / CHECKPOINT)
     winds = WindBank.from_files([field_path(field_id, data_dir)])
     torch.set_num_threads(1)
     for episode, expected in sorted(episodes.items()):

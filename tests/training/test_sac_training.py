@@ -8,9 +8,9 @@ from dataclasses import replace
 import pytest
 import torch
 
-from windswarm.agents.controller import LearnedController
 from windswarm.swarm.env import SwarmEnv
 from windswarm.training import checkpoint as ckpt
+from windswarm.training.checkpoint import load_controller
 from windswarm.training.sac import train
 from windswarm.wind.sampler import WindBank
 
@@ -37,7 +37,7 @@ def test_smoke_training_raises_the_return_and_writes_a_checkpoint_that_loads(
         assert key in side
     assert not ckpt.resume_paths(out)[0].exists()  # periodic saves are cleaned up
     # the checkpoint loads as a controller and runs in the simulator within the bound
-    controller = LearnedController.from_checkpoint(out)
+    controller = load_controller(out)
     env = SwarmEnv(swarm_cfg, winds("test"), 2, seed=9)
     obs = env.reset()
     controller.reset(env)

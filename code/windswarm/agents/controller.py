@@ -81,7 +81,7 @@ class LearnedController(CompensationController):
     Parameters
     ----------
     actor : Actor
-        Trained actor (e.g. from :func:`windswarm.training.checkpoint.load_actor`).
+        Trained actor (``windswarm.training.checkpoint.load_controller`` loads one).
     model : str
         Its model name (fixes inputs and residual).
     deterministic : bool
@@ -100,14 +100,6 @@ class LearnedController(CompensationController):
         self.actor, self.io = actor.eval(), AgentIO(model)
         self.name = model
         self.deterministic, self.generator = deterministic, generator
-
-    @classmethod
-    def from_checkpoint(cls, path, deterministic: bool = True) -> LearnedController:
-        """Load ``checkpoints/<model>/<name>.pt`` (see :mod:`windswarm.training.checkpoint`)."""
-        from windswarm.training.checkpoint import load_actor
-
-        actor, arch = load_actor(path)
-        return cls(actor, arch["name"], deterministic)
 
     def reset(self, env: SwarmEnv) -> None:
         super().reset(env)

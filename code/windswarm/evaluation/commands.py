@@ -95,9 +95,7 @@ def evaluate(argv: list[str]) -> int:
         elif method in MODELS:
             if args.checkpoint is None:
                 raise ValueError(f"model {method!r} needs --checkpoint")
-            from windswarm.agents.controller import LearnedController
-
-            controller = LearnedController.from_checkpoint(args.checkpoint)
+            controller = ckpt.load_controller(args.checkpoint)
             if controller.name != method:
                 raise ValueError(
                     f"{args.checkpoint} holds model {controller.name!r}, not {method!r}"

@@ -41,6 +41,7 @@ import torch
 from windswarm.config import PROJECT_ROOT
 
 if TYPE_CHECKING:
+    from windswarm.agents.controller import LearnedController
     from windswarm.agents.policy import Actor
 
 FORMAT = "windswarm-sac-1"
@@ -286,3 +287,11 @@ def load_actor(
     except RuntimeError as exc:
         raise CheckpointError(f"{path}: actor weights do not fit its architecture: {exc}") from exc
     return actor.eval(), payload["arch"]
+
+
+def load_controller(path: str | Path, deterministic: bool = True) -> LearnedController:
+    """A compensation controller of the actor saved in ``checkpoints/<model>/<name>.pt``."""
+    from windswarm.agents.controller import LearnedController
+
+    actor, arch = load_actor(path)
+    return LearnedController(actor, arch["name"], deterministic)
