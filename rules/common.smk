@@ -1,5 +1,4 @@
 # Configuration, paths and input functions shared by every stage.
-import sys
 from pathlib import Path
 
 from windswarm.config import CONFIG_DIR, ConfigError, load_config, validate_config
@@ -13,9 +12,11 @@ if config:
         if workflow.overwrite_configfiles
         else ""
     )
-    config = validate_config(dict(config), source=PROFILE or "--config")
+    config.update(validate_config(dict(config), source=PROFILE or "--config"))
 else:
-    PROFILE = str(CONFIG_DIR.relative_to(Path.cwd()) / "default.yaml")
+    PROFILE = str(CONFIG_DIR / "default.yaml")
+    if CONFIG_DIR.is_relative_to(Path.cwd()):
+        PROFILE = str(CONFIG_DIR.relative_to(Path.cwd()) / "default.yaml")
     config.update(load_config(PROFILE))
 if not PROFILE:
     raise ConfigError("pass the profile with --configfile config/<profile>.yaml")
