@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
 
 import pytest
 import yaml
@@ -18,15 +19,34 @@ def test_profiles_are_valid(profile):
     WindConfig(**{"seed": config["seed"], **config["wind"]})
 
 
-def test_schema_keys_equal_the_dataclass_fields():
-    schema = load_schema()
-    wind_keys = set(schema["properties"]["wind"]["properties"])
-    assert wind_keys == {f.name for f in dataclasses.fields(WindConfig)}
-    for key, spec in schema["properties"]["wind"]["properties"].items():
-        assert spec.get("description"), key
-        if key != "seed":
-            default = getattr(WindConfig, key)
-            assert spec["default"] == pytest.approx(default), key
+SECTIONS = [
+    ("wind", "windswarm.wind.config:WindConfig"),
+    ("swarm", "windswarm.swarm.config:SwarmConfig"),
+    ("train", "windswarm.training.sac:SACConfig"),
+    ("evaluation", "windswarm.evaluation.protocol:EvalConfig"),
+]
+
+
+@pytest.mark.parametrize(("name", "target"), SECTIONS)
+def test_schema_keys_and_defaults_equal_the_dataclass(name, target):
+    module, cls_name = target.split(":")
+    cls = getattr(importlib.import_module(module), cls_name)
+    schema = load_schema()["properties"][name]
+    assert schema["additionalProperties"] is False
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    assert set(schema["properties"]) == set(fields)
+    for key, spec in schema["properties"].items():
+        assert spec.get("type") and spec.get("description", "").strip(), key
+        if key in ("seed", "device"):  # passed down from the profile's top level
+            assert "default" not in spec, key
+            continue
+        field = fields[key]
+        default = field.default_factory() if field.default is dataclasses.MISSING else field.default
+        expected = list(default) if isinstance(default, tuple) else default
+        if isinstance(expected, float):
+            assert spec["default"] == pytest.approx(expected), key
+        else:
+            assert spec["default"] == expected, key
 
 
 def _write(tmp_path, text):

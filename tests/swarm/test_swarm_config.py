@@ -2,24 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 
-from windswarm.config import ConfigError, load_schema, section, validate_config
+from windswarm.config import ConfigError, section, validate_config
 from windswarm.swarm.config import NOISE_PRESETS, SwarmConfig
-
-
-def test_schema_keys_equal_the_dataclass_fields_and_defaults():
-    props = load_schema()["properties"]["swarm"]["properties"]
-    fields = {f.name: f for f in dataclasses.fields(SwarmConfig)}
-    assert set(props) == set(fields)
-    for key, spec in props.items():
-        assert spec.get("type") and spec.get("description") and "default" in spec, key
-        default = spec["default"]
-        if isinstance(default, list):
-            default = tuple(default)
-        assert default == pytest.approx(fields[key].default) or default is fields[key].default
 
 
 def test_profile_section_builds_the_dataclass():

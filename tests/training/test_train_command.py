@@ -1,26 +1,10 @@
 """``windswarm train`` from a profile, and the ``train`` schema against SACConfig."""
 
-import dataclasses
 import json
 
 import yaml
 
-from windswarm.config import SCHEMA_DIR
 from windswarm.training import checkpoint as ckpt
-from windswarm.training.sac import SACConfig
-
-
-def test_train_schema_keys_and_defaults_equal_the_config_dataclass():
-    schema = yaml.safe_load((SCHEMA_DIR / "train.yaml").read_text())
-    assert schema["additionalProperties"] is False
-    fields = {f.name: f for f in dataclasses.fields(SACConfig)}
-    assert set(schema["properties"]) == set(fields)
-    for name, prop in schema["properties"].items():
-        assert prop["description"].strip(), name
-        if name in ("seed", "device"):  # passed down from the profile's top level
-            assert "default" not in prop
-        else:
-            assert prop["default"] == fields[name].default, name
 
 
 def test_train_command_writes_checkpoint_sidecar_and_curves(tmp_path, small_wind_dir):
