@@ -42,8 +42,9 @@ def test_files_are_self_describing(small_wind_dir):
         assert ds.attrs["Conventions"].startswith("CF-1.12")
         assert ds.attrs["seed"] == int(read_index(small_wind_dir)[0]["seed"])
         assert "param_forcing_rate" in ds.attrs
-        # no wall-clock time or absolute path leaks into the file
-        text = json.dumps({k: str(v) for k, v in ds.attrs.items()})
+        # no wall-clock time or absolute path leaks into the file (date_created is the
+        # release's constant date, windswarm.wind.release.DATE_CREATED)
+        text = json.dumps({k: str(v) for k, v in ds.attrs.items() if k != "date_created"})
         assert "/tmp" not in text and "2026" not in text
 
 

@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+import xarray as xr
 
 from windswarm.wind import open_field, spectral
 from windswarm.wind.config import AIR_DENSITY
@@ -117,3 +118,33 @@ def test_reynolds_number_follows_its_definition(small_wind_dir):
     speed = np.sqrt(ds["u"].values ** 2 + ds["v"].values ** 2)
     expected = 1.184 * speed.mean(axis=(1, 2)) * 10.0 / 1.81e-5
     np.testing.assert_allclose(ds["reynolds_number"].values, expected, rtol=1e-5)
+
+
+def test_files_record_their_release_and_plain_seconds(small_wind_dir):
+    from windswarm.wind import release
+
+    path = field_path(0, small_wind_dir)
+    # plain xarray, default decoding: time is datetime64 (CF), time_s is seconds
+    with xr.open_dataset(path) as ds:
+        assert np.issubdtype(ds["time"].dtype, np.datetime64)
+        assert ds["time_s"].dtype == np.float64
+        np.testing.assert_allclose(np.diff(ds["time_s"].values), 0.1, atol=1e-9)
+        assert ds["time_s"].values[0] == 0.0
+        u = ds["u"].swap_dims(time="time_s").sel(time_s=1.0)
+        assert u.shape == (ds.sizes["y"], ds.sizes["x"])
+        attrs = ds.attrs
+    assert attrs["date_created"] == release.DATE_CREATED
+    assert attrs["product_version"] == release.DATASET_VERSION
+    assert attrs["windswarm_version"] == release.WINDSWARM_VERSION
+    assert attrs["windswarm_commit"] == release.WINDSWARM_COMMIT
+    assert "wind_data/README.md" in attrs["data_card"]
+    assert not any(key in ("param_source", "param_url") for key in attrs)
+
+
+def test_file_bytes_do_not_depend_on_the_wall_clock(small_wind_dir, small_wind_config, tmp_path):
+    # the same field written again later is the same file, byte for byte
+    from windswarm.integrity import file_sha256
+    from windswarm.wind.dataset import write_field
+
+    again = write_field(simulate_field(small_wind_config, 0), small_wind_config, tmp_path / "a.nc")
+    assert file_sha256(again) == file_sha256(field_path(0, small_wind_dir))

@@ -38,6 +38,7 @@ from windswarm.integrity import (
 )
 from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
 from windswarm.wind.generate import FieldResult
+from windswarm.wind.release import provenance_attrs
 
 DATA_VARIABLES = ("u", "v", "p", "vorticity", "reynolds_number")
 HASHED_VARIABLES = ("time", "y", "x") + DATA_VARIABLES
@@ -89,8 +90,13 @@ def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
                 "units_metadata": "leap_seconds: none",
                 "axis": "T",
                 "comment": "The epoch is nominal: time is seconds from the episode start, "
-                f"which follows {cfg.spinup} s of spin-up. Open with decode_times=False "
-                "to read seconds."}),
+                f"which follows {cfg.spinup} s of spin-up. The auxiliary coordinate time_s "
+                "holds the same seconds as plain numbers."}),
+            "time_s": ("time", result.time, {
+                "long_name": "time since the start of the episode window, in seconds",
+                "units": "s",
+                "comment": "Same instants as time, without the nominal epoch: what plain "
+                "xarray.open_dataset users select on (ds.swap_dims(time='time_s'))."}),
             "y": ("y", coord, {
                 "standard_name": "projection_y_coordinate", "long_name": "y position",
                 "units": "m", "axis": "Y"}),
@@ -123,6 +129,7 @@ def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
         "domain_length_x_m": cfg.domain_length,
         "domain_length_y_m": cfg.domain_length,
         "air_density_kg_m3": AIR_DENSITY,
+        **provenance_attrs(),
         **params,
     }
     return ds
@@ -140,7 +147,7 @@ def write_field(result: FieldResult, cfg: WindConfig, path: str | Path) -> Path:
         for name in ("u", "v", "p", "vorticity")
     }  # fmt: skip
     encoding["reynolds_number"] = {"dtype": "float32", "_FillValue": None}
-    encoding.update({name: {"_FillValue": None} for name in ("time", "y", "x")})
+    encoding.update({name: {"_FillValue": None} for name in ("time", "time_s", "y", "x")})
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)

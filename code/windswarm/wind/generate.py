@@ -40,6 +40,7 @@ from windswarm.wind import spectral
 from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
 
 log = logging.getLogger(__name__)
+SOURCE_KEYS = ("source", "url")  # WindConfig keys that are not recorded in the files
 
 
 @dataclass
@@ -115,6 +116,29 @@ def fluidsim_params(cfg: WindConfig, scale: float, workdir: str):
     return params
 
 
+FFTW_FLAGS_ENV = "WINDSWARM_FFTW_EXTRA_FLAGS"
+"""Extra FFTW planner flags (comma-separated), e.g. ``FFTW_UNALIGNED``: FFTW then takes no
+SIMD codelets and rounds like a CPU with other vector units. Used to emulate other hardware
+in the reproducibility tests and measurements (docs/wind_verification.md); unset in production."""
+_EMULATION_FLAGS = ("FFTW_UNALIGNED", "FFTW_DESTROY_INPUT", "FFTW_CONSERVE_MEMORY")
+
+
+def extra_fftw_flags() -> tuple[str, ...]:
+    """The flags of ``$WINDSWARM_FFTW_EXTRA_FLAGS``; ValueError naming a flag that is not allowed.
+
+    Only flags that keep the plan a deterministic function of the sizes are accepted
+    (no FFTW_MEASURE / PATIENT, which time candidate algorithms).
+    """
+    text = os.environ.get(FFTW_FLAGS_ENV, "")
+    flags = tuple(f.strip() for f in text.split(",") if f.strip())
+    bad = [f for f in flags if f not in _EMULATION_FLAGS]
+    if bad:
+        raise ValueError(
+            f"${FFTW_FLAGS_ENV}: {', '.join(bad)} not allowed (choose from {_EMULATION_FLAGS})"
+        )
+    return flags
+
+
 @contextlib.contextmanager
 def _deterministic_fftw():
     """Make pyfftw plan with FFTW_ESTIMATE while fluidsim builds its operators.
@@ -126,9 +150,10 @@ def _deterministic_fftw():
     import pyfftw
 
     original = pyfftw.FFTW
+    flags = ("FFTW_ESTIMATE", *extra_fftw_flags())
 
     def estimate(*args, **kwargs):
-        kwargs["flags"] = ("FFTW_ESTIMATE",)
+        kwargs["flags"] = flags
         kwargs["threads"] = 1
         return original(*args, **kwargs)
 
@@ -256,7 +281,8 @@ def simulate_field(cfg: WindConfig, field_id: int, max_attempts: int = 4) -> Fie
         vorticity=w.astype(f32),
         reynolds_number=reynolds.astype(f32),
         scale=scale,
-        params=effective.__dict__.copy(),
+        # where the files come from (generate or fetch) is no parameter of the flow
+        params={k: v for k, v in effective.__dict__.items() if k not in SOURCE_KEYS},
         wall_seconds=wallclock.perf_counter() - start,
         attempts=attempt,
     )
