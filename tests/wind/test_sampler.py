@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from windswarm.wind import WindBank, WindField
+from windswarm.wind.sampler import WindGridError, WindQueryError
 
 L, N, T, DT = 10.0, 16, 5, 0.1
 
@@ -96,3 +97,137 @@ def test_bank_loads_real_files(small_wind_dir):
     out = bank.sample(torch.tensor([1]), torch.tensor([1.25]), xy)
     u, v, p = field.sample(1.25, xy[0, :, 0].numpy(), xy[0, :, 1].numpy())
     np.testing.assert_allclose(out[0].numpy(), np.stack([u, v, p], -1), atol=1e-4)
+
+
+# ---- bad queries: refused with a named error, in NumPy and torch alike (no NaN out)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_positions_are_refused_in_numpy_and_torch(bad):
+    field = _random_field()
+    x = np.array([1.0, bad, 2.0])
+    with pytest.raises(WindQueryError, match=r"field 4: position x has 1 non-finite value\(s\)"):
+        field.sample(0.1, x, 1.0)
+    with pytest.raises(WindQueryError, match="position y"):
+        field.sample(0.1, 1.0, x)
+    xy = torch.ones(2, 3, 2, dtype=torch.float64)
+    xy[1, 2, 0] = bad
+    with pytest.raises(WindQueryError, match=r"positions xy have 1 non-finite .* at \(1, 2, 0\)"):
+        field.sample_torch(torch.tensor(0.1), xy)
+    bank = WindBank(field.data[None], 0.0, DT, L, L)
+    with pytest.raises(WindQueryError, match="positions xy"):
+        bank.sample(torch.tensor([0, 0]), torch.tensor([0.1, 0.2]), xy.float())
+
+
+def test_non_finite_time_is_refused_in_numpy_and_torch():
+    field = _random_field()
+    # before: NumPy gave "IndexError: index -9223372036854775808", torch returned NaN
+    with pytest.raises(WindQueryError, match="field 4: time t has 1 non-finite value"):
+        field.sample(np.array([0.1, np.nan]), 1.0, 1.0)
+    with pytest.raises(WindQueryError, match="time t has 1 non-finite"):
+        field.sample_torch(torch.tensor(float("nan")), torch.ones(3, 2))
+    bank = WindBank(np.stack([field.data] * 2), 0.0, DT, L, L)
+    with pytest.raises(WindQueryError, match=r"time t has 1 non-finite value\(s\), first inf"):
+        bank.sample(torch.tensor([0, 1]), torch.tensor([0.1, float("inf")]), torch.ones(2, 3, 2))
+
+
+@pytest.mark.parametrize("index", [2, -1, 100])
+def test_field_index_outside_the_bank_is_refused(index):
+    field = _random_field()
+    bank = WindBank(np.stack([field.data] * 2), 0.0, DT, L, L)
+    message = rf"field_index {index} \(environment 1\) is outside 0 .. 1, the 2 field\(s\)"
+    with pytest.raises(WindQueryError, match=message):
+        bank.sample(torch.tensor([0, index]), torch.tensor(0.1), torch.ones(2, 3, 2))
+
+
+def test_good_queries_still_pass_at_the_window_edges():
+    field = _random_field()
+    bank = WindBank(field.data[None], 0.0, DT, L, L, dtype=torch.float64)
+    out = bank.sample(torch.tensor([0]), torch.tensor([(T - 1) * DT]), torch.zeros(1, 1, 2))
+    assert out[0, 0, 0].item() == pytest.approx(field.data[-1, 0, 0, 0])
+    assert np.isfinite(field.sample(0.0, -3 * L, 5 * L)[0])
+
+
+# ---- bad files and file lists (real files on disk)
+
+
+@pytest.fixture(scope="module")
+def wind_20m(small_wind_config, tmp_path_factory):
+    """A real fluidsim field on a 20 m domain, otherwise like the small fields."""
+    from dataclasses import replace
+
+    from windswarm.wind.dataset import field_path, write_field
+    from windswarm.wind.generate import simulate_field
+
+    cfg = replace(small_wind_config, domain_length=20.0)
+    return write_field(simulate_field(cfg, 0), cfg, field_path(0, tmp_path_factory.mktemp("w20")))
+
+
+def _rewrite(src, dst, change):
+    from windswarm.wind import open_field
+
+    with open_field(src) as ds:
+        ds = change(ds.load())
+    ds.to_netcdf(dst)
+    return dst
+
+
+def test_empty_file_list_is_refused():
+    with pytest.raises(WindGridError, match=r"no wind file given \(empty list\)"):
+        WindBank.from_files([])
+
+
+def test_a_field_on_another_domain_is_refused(small_wind_dir, wind_20m):
+    from windswarm.wind.dataset import field_path
+
+    ten = field_path(0, small_wind_dir)
+    with pytest.raises(WindGridError, match=rf"{wind_20m}: domain 20 m x 20 m instead of 10 m"):
+        WindBank.from_files([ten, wind_20m])
+    with pytest.raises(WindGridError, match=f"{ten}: domain 10 m x 10 m instead of 20 m"):
+        WindBank.from_files([wind_20m, ten])
+    with pytest.raises(WindGridError, match=f"{wind_20m}: domain 20 m x 20 m, expected 10 m"):
+        WindBank.from_files([wind_20m], domain_length=10.0)
+    # alone, a 20 m field is sampled as 20 m: a quarter-domain shift is not a period
+    bank = WindBank.from_files([wind_20m])
+    assert bank.lx == 20.0
+    xy = torch.tensor([[[1.0, 2.0], [11.0, 2.0], [21.0, 2.0]]])
+    out = bank.sample(torch.tensor([0]), torch.tensor(0.5), xy)
+    assert not torch.allclose(out[0, 0], out[0, 1]) and torch.allclose(out[0, 0], out[0, 2])
+
+
+def test_coordinates_that_are_not_the_periodic_grid_are_refused(small_wind_dir, tmp_path):
+    from windswarm.wind.dataset import field_path
+
+    src = field_path(1, small_wind_dir)
+    # a seam node repeated (x from 0 to L inclusive): not the periodic layout
+    n = 32
+    seam = _rewrite(src, tmp_path / "wind_001.nc",
+                    lambda ds: ds.assign_coords(x=np.linspace(0, L, n)))  # fmt: skip
+    with pytest.raises(WindGridError, match=r"wind_001.nc: x coordinate \[0 .. 10\] m \(32 nodes\)"
+                                            r" is not the periodic grid"):  # fmt: skip
+        WindBank.from_files([seam])
+    # the recorded domain says 20 m while the nodes span 10 m
+    (tmp_path / "b").mkdir()
+    relabelled = _rewrite(src, tmp_path / "b" / "wind_001.nc", lambda ds: ds.assign_attrs(
+        domain_length_x_m=20.0))  # fmt: skip
+    with pytest.raises(WindGridError, match="recorded 20 m domain"):
+        WindField.open(relabelled)
+
+
+def test_files_with_other_frames_or_non_finite_values_are_refused(small_wind_dir, tmp_path):
+    from windswarm.wind.dataset import field_path
+
+    first, src = field_path(0, small_wind_dir), field_path(2, small_wind_dir)
+    short = _rewrite(src, tmp_path / "short.nc", lambda ds: ds.isel(time=slice(0, 40)))
+    with pytest.raises(WindGridError, match=r"short.nc: frames \(40 from 0 s every 0.1 s\) "
+                                            r"instead of \(86 from 0 s"):  # fmt: skip
+        WindBank.from_files([first, short])
+
+    def poison(ds):
+        ds["v"][7, 3, 3] = np.nan
+        return ds
+
+    nan = _rewrite(src, tmp_path / "nan.nc", poison)
+    with pytest.raises(WindGridError, match=r"nan.nc: variable v has non-finite values at frame 7"
+                                            r" \(t = 0.7 s\)"):  # fmt: skip
+        WindBank.from_files([first, nan])

@@ -11,26 +11,62 @@ are linear between nodes.
 
    WindField   one field; NumPy and torch queries of any shape
    WindBank    a stack of fields on one grid; batched torch queries for E environments
+
+Bad queries are refused, never answered with NaN: a non-finite time or position, a time
+outside the stored window or a field index outside the bank raises
+:class:`WindQueryError`, in the NumPy and the torch path alike, naming the argument and
+its first offending element. Files that do not share one periodic grid, domain and set of
+frames raise :class:`WindGridError` naming the file.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import torch
 
 VARIABLES = ("u", "v", "p")
+GRID_RTOL = 1e-6  # relative tolerance of coordinate, domain and frame checks (float32 files)
+
+
+class WindQueryError(ValueError):
+    """A query the sampler refuses: non-finite or out-of-window time, non-finite position,
+    or a field index outside the bank. The message names the argument and the first
+    offending element."""
+
+
+class WindGridError(ValueError):
+    """Wind files the sampler cannot use: none, not one periodic grid, domain and set of
+    frames, or non-finite values. The message names the file."""
+
+
+def _window_eps(t_end: float) -> float:
+    # small slack so that t_end itself, reached by summing float steps, is accepted
+    return 1e-6 * max(1.0, abs(t_end))
 
 
 def _check_window(t_min: float, t_max: float, t0: float, t_end: float, name: str) -> None:
-    # small slack so that t_end itself, reached by summing float steps, is accepted
-    eps = 1e-6 * max(1.0, abs(t_end))
+    eps = _window_eps(t_end)
     if t_min < t0 - eps or t_max > t_end + eps:
-        raise ValueError(
+        raise WindQueryError(
             f"{name}: query time(s) in [{t_min:.6g}, {t_max:.6g}] s fall outside the stored "
             f"window [{t0:.6g}, {t_end:.6g}] s"
         )
+
+
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= GRID_RTOL * max(1.0, abs(a), abs(b))
+
+
+def _first_bad(values: np.ndarray) -> str:
+    """Index and value of the first non-finite element of ``values``, for messages."""
+    where = np.argwhere(~np.isfinite(values))[0]
+    index = tuple(int(i) for i in where)
+    return (
+        f"{int((~np.isfinite(values)).sum())} non-finite value(s), first {values[index]} at {index}"
+    )
 
 
 class WindBank:
@@ -88,13 +124,46 @@ class WindBank:
         return WindBank(self.data, self.t0, self.dt, self.lx, self.ly, self.ids, device)
 
     @classmethod
-    def from_files(cls, paths: list[str | Path], device: str | torch.device = "cpu") -> WindBank:
-        """Load whole fields from ``wind_*.nc`` files (all on the same grid and frames)."""
+    def from_files(
+        cls,
+        paths: list[str | Path],
+        device: str | torch.device = "cpu",
+        domain_length: float | None = None,
+    ) -> WindBank:
+        """Load whole fields from ``wind_*.nc`` files on one periodic grid and one set of frames.
+
+        Parameters
+        ----------
+        paths : list of str or Path
+            Wind files (at least one).
+        device
+            Where the stack lives.
+        domain_length : float, optional
+            Side of the domain the caller expects, m; a file on another domain is refused.
+
+        Raises
+        ------
+        WindGridError
+            Naming the file: no file given, a file whose coordinates are not the periodic
+            grid of its recorded domain, whose grid, domain or frames differ from the first
+            file's, or that holds non-finite values (naming the variable and frame).
+        WindFileError
+            A file that is missing, unreadable or lacks a variable.
+        """
+        paths = list(paths)
+        if not paths:
+            raise WindGridError("WindBank.from_files: no wind file given (empty list)")
         fields = [WindField.open(p) for p in paths]
-        ref = fields[0]
+        ref, ref_path = fields[0], paths[0]
         for f, p in zip(fields, paths, strict=True):
-            if f.data.shape != ref.data.shape or f.t0 != ref.t0 or f.dt != ref.dt:
-                raise ValueError(f"{p}: grid or frames differ from {paths[0]}")
+            if domain_length is not None and not _close(f.lx, domain_length):
+                raise WindGridError(
+                    f"{p}: domain {f.lx:g} m x {f.ly:g} m, expected {domain_length:g} m"
+                )
+            problems = ref.differences(f)
+            if problems:
+                raise WindGridError(f"{p}: {'; '.join(problems)} (first file {ref_path})")
+            f.check_finite(str(p))
         data = np.stack([f.data for f in fields])
         ids = [f.field_id for f in fields]
         return cls(data, ref.t0, ref.dt, ref.lx, ref.ly, ids=ids, device=device)
@@ -116,9 +185,28 @@ class WindBank:
         Tensor, shape (E, n, 3)
             ``u``, ``v`` in m s-1 and ``p`` in Pa.
         """
+        if xy.ndim != 3 or xy.shape[-1] != 2:
+            raise WindQueryError(
+                f"WindBank.sample: xy must have shape (E, n, 2), got {tuple(xy.shape)}"
+            )
         E, n, _ = xy.shape
         t = torch.as_tensor(t, dtype=xy.dtype, device=xy.device).expand(E)
-        _check_window(float(t.min()), float(t.max()), self.t0, self.t_end, "WindBank.sample")
+        field_index = torch.as_tensor(field_index, device=xy.device).long().expand(E)
+        # one host sync for every check (a GPU run pays it once per call); NaN or inf in t or
+        # xy make these extrema or the sum non-finite, and the slow path names the fault
+        t_lo, t_hi = torch.aminmax(t)
+        f_lo, f_hi = torch.aminmax(field_index)
+        stats = torch.stack([t_lo, t_hi, xy.sum().to(t.dtype), f_lo.to(t.dtype), f_hi.to(t.dtype)])
+        t_min, t_max, xy_sum, f_min, f_max = stats.tolist()
+        eps = _window_eps(self.t_end)
+        if not (
+            self.t0 - eps <= t_min
+            and t_max <= self.t_end + eps
+            and math.isfinite(xy_sum)
+            and 0 <= f_min
+            and f_max < self.num_fields
+        ):
+            self._raise_bad_query(field_index, t, xy)
         s = ((t - self.t0) / self.dt).clamp(0, self.num_frames - 1)
         k0 = s.floor().long().clamp(max=self.num_frames - 2)
         wt = (s - k0).unsqueeze(1).unsqueeze(2)  # (E, 1, 1)
@@ -135,7 +223,7 @@ class WindBank:
         iy1 = (iy0 + 1).remainder(self.ny)
 
         # one gather of the 8 corners (2 frames x 4 nodes), then one weighted sum
-        frame = (field_index.to(xy.device).long() * self.num_frames + k0).view(E, 1, 1)
+        frame = (field_index * self.num_frames + k0).view(E, 1, 1)
         plane = self.ny * self.nx
         frames = torch.cat([frame, frame + 1], dim=2) * plane  # (E, 1, 2)
         rows = torch.stack([iy0, iy0, iy1, iy1], -1) * self.nx  # (E, n, 4)
@@ -148,6 +236,24 @@ class WindBank:
         wt = wt.view(E, 1, 1)
         weights = torch.cat([(1 - wt) * w_space, wt * w_space], dim=-1)  # (E, n, 8)
         return torch.einsum("enc,encv->env", weights.to(corners.dtype), corners)
+
+    def _raise_bad_query(self, field_index: torch.Tensor, t: torch.Tensor, xy: torch.Tensor):
+        name = "WindBank.sample"
+        t_np = t.detach().cpu().double().numpy()
+        if not np.isfinite(t_np).all():
+            raise WindQueryError(f"{name}: time t has {_first_bad(t_np)}")
+        xy_np = xy.detach().cpu().double().numpy()
+        if not np.isfinite(xy_np).all():
+            raise WindQueryError(f"{name}: positions xy have {_first_bad(xy_np)}")
+        fi = field_index.detach().cpu().numpy()
+        bad = np.flatnonzero((fi < 0) | (fi >= self.num_fields))
+        if bad.size:
+            raise WindQueryError(
+                f"{name}: field_index {int(fi[bad[0]])} (environment {int(bad[0])}) is outside "
+                f"0 .. {self.num_fields - 1}, the {self.num_fields} field(s) of the bank"
+            )
+        _check_window(float(t_np.min()), float(t_np.max()), self.t0, self.t_end, name)
+        # only a finite sum that overflowed gets here: the positions are all finite
 
 
 class WindField:
@@ -183,18 +289,77 @@ class WindField:
 
     @classmethod
     def from_dataset(cls, ds) -> WindField:  # ds: xarray.Dataset
-        """Build from a dataset opened with :func:`windswarm.wind.open_field` (loads it)."""
+        """Build from a dataset opened with :func:`windswarm.wind.open_field` (loads it).
+
+        Raises
+        ------
+        WindGridError
+            Naming the file when its coordinates are not the periodic grid ``x_i = i lx / nx``
+            (node 0 at 0, no repeated seam node) of its recorded domain, or its frames are
+            not evenly ``frame_period_s`` apart.
+        """
+        source = ds.encoding.get("source", "<dataset>")
+        missing = [a for a in ("domain_length_x_m", "domain_length_y_m") if a not in ds.attrs]
+        if missing:
+            raise WindGridError(f"{source}: attribute(s) {', '.join(missing)} missing")
+        lx, ly = float(ds.attrs["domain_length_x_m"]), float(ds.attrs["domain_length_y_m"])
+        for axis, length in (("x", lx), ("y", ly)):
+            coord = ds[axis].values.astype(np.float64)
+            n = coord.size
+            periodic = np.arange(n) * (length / n)
+            if not np.allclose(coord, periodic, rtol=0, atol=GRID_RTOL * length):
+                raise WindGridError(
+                    f"{source}: {axis} coordinate [{coord[0]:g} .. {coord[-1]:g}] m ({n} nodes) "
+                    f"is not the periodic grid of the recorded {length:g} m domain "
+                    f"[0 .. {periodic[-1]:g}] m (node i at i * {length / n:g} m)"
+                )
         time = ds["time"].values.astype(np.float64)
+        if time.size < 2:
+            raise WindGridError(f"{source}: {time.size} frame(s); the sampler needs two or more")
         dt = float(ds.attrs.get("frame_period_s", time[1] - time[0]))
+        steps = np.diff(time)
+        if not np.allclose(steps, dt, rtol=0, atol=GRID_RTOL * max(1.0, abs(time[-1]))):
+            k = int(np.argmax(np.abs(steps - dt)))
+            raise WindGridError(
+                f"{source}: frames are not every {dt:g} s (frame {k} to {k + 1}: {steps[k]:g} s)"
+            )
         data = np.stack([ds[name].values for name in VARIABLES], axis=1)
         return cls(
             data,
             t0=float(time[0]),
             dt=dt,
-            lx=float(ds.attrs["domain_length_x_m"]),
-            ly=float(ds.attrs["domain_length_y_m"]),
+            lx=lx,
+            ly=ly,
             field_id=int(ds.attrs.get("field_id", -1)),
         )
+
+    def differences(self, other: WindField) -> list[str]:
+        """What differs between this field's grid, domain and frames and ``other``'s."""
+        T, _, ny, nx = self.data.shape
+        To, _, nyo, nxo = other.data.shape
+        problems = []
+        if (ny, nx) != (nyo, nxo):
+            problems.append(f"grid {nxo} x {nyo} instead of {nx} x {ny}")
+        if not (_close(self.lx, other.lx) and _close(self.ly, other.ly)):
+            problems.append(
+                f"domain {other.lx:g} m x {other.ly:g} m instead of {self.lx:g} m x {self.ly:g} m"
+            )
+        if T != To or not _close(self.t0, other.t0) or not _close(self.dt, other.dt):
+            problems.append(
+                f"frames ({To} from {other.t0:g} s every {other.dt:g} s) instead of "
+                f"({T} from {self.t0:g} s every {self.dt:g} s)"
+            )
+        return problems
+
+    def check_finite(self, source: str) -> None:
+        """Raise WindGridError naming ``source``, the variable and the first non-finite frame."""
+        finite = np.isfinite(self.data).all(axis=(2, 3))  # (T, 3)
+        if not finite.all():
+            k, c = (int(i) for i in np.argwhere(~finite)[0])
+            raise WindGridError(
+                f"{source}: variable {VARIABLES[c]} has non-finite values at frame {k} "
+                f"(t = {self.t0 + k * self.dt:g} s)"
+            )
 
     @classmethod
     def open(cls, path_or_id: str | Path | int, data_dir: str | Path | None = None) -> WindField:
@@ -213,7 +378,11 @@ class WindField:
             Wind components in m s-1 and pressure in Pa, in the broadcast shape.
         """
         t, x, y = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (t, x, y)))
-        _check_window(float(t.min()), float(t.max()), self.t0, self.t_end, f"field {self.field_id}")
+        name = f"field {self.field_id}"
+        for label, values in (("time t", t), ("position x", x), ("position y", y)):
+            if not np.isfinite(values).all():
+                raise WindQueryError(f"{name}: {label} has {_first_bad(values)}")
+        _check_window(float(t.min()), float(t.max()), self.t0, self.t_end, name)
         T, _, ny, nx = self.data.shape
         s = np.clip((t - self.t0) / self.dt, 0, T - 1)
         k0 = np.minimum(np.floor(s).astype(np.int64), T - 2)
@@ -248,6 +417,9 @@ class WindField:
                 ids=[self.field_id],
                 device=xy.device,
             )
+        if not bool(torch.isfinite(xy).all()):  # named in the caller's shape, not the flat one
+            bad = _first_bad(xy.detach().cpu().double().numpy())
+            raise WindQueryError(f"field {self.field_id}: positions xy have {bad}")
         flat = xy.reshape(1, -1, 2)
         out = self._bank.sample(torch.zeros(1, dtype=torch.long), torch.as_tensor(t), flat)
         return out.reshape(*xy.shape[:-1], 3)
