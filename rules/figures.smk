@@ -6,7 +6,13 @@ rule plot_position_velocity_error:
         EXPERIMENT_1,
     output:
         pdf="figures/position_velocity_error.pdf",
-        png="figures/position_velocity_error.png",
+        png=report(
+            "figures/position_velocity_error.png",
+            caption="../report/position_velocity_error.rst",
+            category="2 Experiment 1: wind compensation",
+            subcategory="errors",
+            labels={"result": "position and velocity error", "paper": "Fig. 4"},
+        ),
     log:
         f"{RESULTS}/logs/plot_position_velocity_error.log",
     shell:
@@ -18,7 +24,13 @@ rule plot_control_signal:
         EXPERIMENT_1,
     output:
         pdf="figures/control_signal.pdf",
-        png="figures/control_signal.png",
+        png=report(
+            "figures/control_signal.png",
+            caption="../report/control_signal.rst",
+            category="2 Experiment 1: wind compensation",
+            subcategory="control effort",
+            labels={"result": "control force", "paper": "Fig. 5"},
+        ),
     log:
         f"{RESULTS}/logs/plot_control_signal.log",
     shell:
@@ -34,7 +46,13 @@ rule plot_sensitivity_k:
         ),
     output:
         pdf="figures/sensitivity_k.pdf",
-        png="figures/sensitivity_k.png",
+        png=report(
+            "figures/sensitivity_k.png",
+            caption="../report/sensitivity_k.rst",
+            category="3 Experiment 2: sensitivity",
+            subcategory="neighbourhood size k",
+            labels={"result": "error over time per k", "paper": "Fig. 6"},
+        ),
     log:
         f"{RESULTS}/logs/plot_sensitivity_k.log",
     shell:
@@ -51,7 +69,13 @@ rule plot_sensitivity_formation:
         ),
     output:
         pdf="figures/sensitivity_formation.pdf",
-        png="figures/sensitivity_formation.png",
+        png=report(
+            "figures/sensitivity_formation.png",
+            caption="../report/sensitivity_formation.rst",
+            category="3 Experiment 2: sensitivity",
+            subcategory="formation size n",
+            labels={"result": "error, n_train x n_test", "paper": "Fig. 7"},
+        ),
     log:
         f"{RESULTS}/logs/plot_sensitivity_formation.log",
     shell:
@@ -63,7 +87,13 @@ rule plot_ablation:
         ABLATION,
     output:
         pdf="figures/ablation.pdf",
-        png="figures/ablation.png",
+        png=report(
+            "figures/ablation.png",
+            caption="../report/ablation.rst",
+            category="4 Experiment 3: ablation",
+            subcategory="figure",
+            labels={"result": "ablation figure", "paper": "Fig. 8"},
+        ),
     log:
         f"{RESULTS}/logs/plot_ablation.log",
     shell:
@@ -75,9 +105,30 @@ rule make_ablation_table:
         ABLATION,
     output:
         tex="figures/ablation_table.tex",
-        md="figures/ablation_table.md",
-        csv="figures/ablation_table.csv",
-        comparison="figures/paper_comparison.md",
+        md=report(
+            "figures/ablation_table.md",
+            caption="../report/ablation_table.rst",
+            category="4 Experiment 3: ablation",
+            subcategory="table",
+            labels={"result": "ablation table (Markdown)", "paper": "Table I"},
+        ),
+        csv=report(
+            "figures/ablation_table.csv",
+            caption="../report/ablation_table.rst",
+            category="4 Experiment 3: ablation",
+            subcategory="table",
+            labels={
+                "result": "ablation table (CSV, both CI ends)",
+                "paper": "Table I",
+            },
+        ),
+        comparison=report(
+            "figures/paper_comparison.md",
+            caption="../report/paper_comparison.rst",
+            category="4 Experiment 3: ablation",
+            subcategory="comparison with the paper",
+            labels={"result": "cells beside the paper, ratios", "paper": "Table I"},
+        ),
     log:
         f"{RESULTS}/logs/make_ablation_table.log",
     shell:

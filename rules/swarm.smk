@@ -6,7 +6,13 @@ rule plot_scenario:
         nc=f"{WIND_DIR}/wind_{TEST_IDS[0]}.nc",
         ok=verified_winds(TEST_IDS[:1]),
     output:
-        "figures/scenario.pdf",
+        report(
+            "figures/scenario.pdf",
+            caption="../report/scenario.rst",
+            category="1 Winds",
+            subcategory="scenario",
+            labels={"result": "robots in the wind", "paper": "Fig. 1"},
+        ),
     log:
         f"{RESULTS}/logs/plot_scenario.log",
     params:

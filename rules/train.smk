@@ -57,7 +57,13 @@ rule plot_training_curves:
     input:
         learned_curves(),
     output:
-        "figures/training_curves.pdf",
+        report(
+            "figures/training_curves.pdf",
+            caption="../report/training_curves.rst",
+            category="5 Beyond the paper",
+            subcategory="training",
+            labels={"result": "training curves", "paper": "-"},
+        ),
     log:
         f"{RESULTS}/logs/plot_training_curves.log",
     shell:

@@ -90,7 +90,13 @@ rule plot_re_evolution:
         wind_files(),
         index=f"{WIND_DIR}/index.csv",
     output:
-        "figures/re_evolution.pdf",
+        report(
+            "figures/re_evolution.pdf",
+            caption="../report/re_evolution.rst",
+            category="1 Winds",
+            subcategory="dataset",
+            labels={"result": "Reynolds number over time", "paper": "Fig. 3"},
+        ),
     log:
         f"{RESULTS}/logs/plot_re_evolution.log",
     params:
@@ -103,7 +109,13 @@ rule plot_wind_snapshots:
     input:
         nc=f"{WIND_DIR}/wind_{TEST_IDS[0]}.nc",
     output:
-        "figures/wind_snapshots.pdf",
+        report(
+            "figures/wind_snapshots.pdf",
+            caption="../report/wind_snapshots.rst",
+            category="1 Winds",
+            subcategory="dataset",
+            labels={"result": "vorticity snapshots", "paper": "-"},
+        ),
     log:
         f"{RESULTS}/logs/plot_wind_snapshots.log",
     shell:
