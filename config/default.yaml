@@ -37,8 +37,8 @@ train:
   num_threads: 1
 
 evaluation:
-  episodes: 20
-  batch_envs: 20
+  episodes: 30  # 3 starts in each test field
+  batch_envs: 30
   n: 25
   k: 12
   bootstrap_reps: 10000

@@ -31,10 +31,11 @@ train:
   checkpoint_every: 1200
   eval_every: 600
   eval_envs: 2
+  val_fields: 1  # of the 4 train fields: the training curves' validation split
 
 evaluation:
-  episodes: 4
-  batch_envs: 4
+  episodes: 6  # 3 starts in each test field
+  batch_envs: 6
   n: 9
   k: 4
   bootstrap_reps: 1000

@@ -60,8 +60,27 @@ rule evaluate_sensitivity_n:
         " --variables position_error --out {output.nc} > {log} 2>&1"
 
 
-rule ship_checkpoints:
-    # SHA256SUMS of every checkpoint, and per-episode reference numbers of the ablation's
+rule check_reference:
+    # fresh evaluations of the shipped checkpoints against the committed reference, within
+    # the tolerance of windswarm.evaluation.reference; warns (report + log line), never
+    # rewrites the reference (read by the command, not an input: no rule may rebuild it)
+    input:
+        ckpts=all_checkpoints(),
+        evals=learned_results(PAPER_LEARNED + BEYOND),
+    output:
+        report=f"{RESULTS}/reference_check.md",
+    log:
+        f"{RESULTS}/logs/check_reference.log",
+    params:
+        folder=CKPT,
+    shell:
+        "windswarm check-reference --checkpoint-dir {params.folder} --results {input.evals}"
+        " --report {output.report} 2>&1 | tee {log}"
+
+
+rule first_reference:
+    # a checkpoint folder without a reference (a fresh smoke run) gets its first one; a
+    # committed reference is only replaced by the explicit new_reference target
     input:
         ckpts=all_checkpoints(),
         evals=learned_results(PAPER_LEARNED + BEYOND),
@@ -69,9 +88,24 @@ rule ship_checkpoints:
         sums=f"{CKPT}/SHA256SUMS",
         reference=f"{CKPT}/reference_eval.json",
     log:
-        f"{RESULTS}/logs/ship_checkpoints.log",
+        f"{RESULTS}/logs/first_reference.log",
     params:
         folder=lambda w, output: os.path.dirname(output.sums),
     shell:
-        "windswarm ship-checkpoints --checkpoint-dir {params.folder} --results {input.evals}"
-        " > {log} 2>&1"
+        "windswarm ship-checkpoints --write --checkpoint-dir {params.folder}"
+        " --results {input.evals} > {log} 2>&1"
+
+
+rule new_reference:
+    # explicit only (snakemake --cores 2 new_reference): replace the committed
+    # reference_eval.json and SHA256SUMS with the fresh evaluations
+    input:
+        ckpts=all_checkpoints(),
+        evals=learned_results(PAPER_LEARNED + BEYOND),
+    log:
+        f"{RESULTS}/logs/new_reference.log",
+    params:
+        folder=CKPT,
+    shell:
+        "windswarm ship-checkpoints --write --checkpoint-dir {params.folder}"
+        " --results {input.evals} 2>&1 | tee {log}"

@@ -24,14 +24,18 @@ properties:
     default: 1
   split:
     type: string
-    enum: [train, test]
-    description: Wind split of index.csv the episodes run in.
+    enum: [train, val, test]
+    description: >-
+      Wind split the episodes run in: test (the frozen evaluation), val (the validation
+      fields of train.val_fields: design choices) or train.
     default: test
   episodes:
     type: integer
     minimum: 2
-    description: "Evaluation episodes per method, count; episode i runs in field i mod F (paper: 20)."
-    default: 20
+    description: >-
+      Evaluation episodes per method, count; a multiple of the split's F fields: episode i
+      runs in field i mod F, each from its own start (paper: 20 episodes, layout unstated).
+    default: 30
   batch_envs:
     type: integer
     minimum: 1
@@ -65,20 +69,28 @@ properties:
     minimum: 1
     description: Bootstrap replicates per interval, count (rliable's default is 50000).
     default: 10000
+  estimator:
+    type: string
+    enum: [mean, iqm, auto]
+    description: >-
+      Point estimate of every table and figure: mean (the paper's statistic), iqm
+      (interquartile mean of the pooled seed x unit scores) or auto (iqm when every learned
+      method has iqm_min_seeds seeds, else mean).
+    default: mean
   iqm_min_seeds:
     type: integer
     minimum: 1
-    description: >-
-      Report the interquartile mean instead of the mean when every learned method has at
-      least this many training seeds, count.
+    description: With estimator auto, the training seeds every learned method needs for the IQM, count.
     default: 3
   ci_unit:
     type: string
-    enum: [episode, field]
+    enum: [field, episode]
     description: >-
-      Independent unit of the confidence intervals: episode (the paper) or field (the
-      episodes of one wind field averaged first; cluster-robust).
-    default: episode
+      Independent unit of the confidence intervals: field (the episodes of one wind field
+      are averaged first, then fields, and training seeds, are resampled; episodes of one
+      field correlate at about 0.9) or episode (treats every episode as independent: too
+      narrow, kept for comparison).
+    default: field
   table_times:
     type: array
     items:
@@ -91,8 +103,11 @@ properties:
     type: array
     items:
       type: string
+      # the built-in names (windswarm.swarm.controllers.CONTROLLERS)
       enum: [tracking, observer, integral, oracle]
-    description: Classical controllers the workflow evaluates beside the learned models.
+    description: >-
+      Built-in classical controllers the workflow evaluates beside the learned models (a
+      controller of your own is evaluated with windswarm evaluate --method module:Class).
     default: [tracking, observer, oracle]
   k_values:
     type: array

@@ -106,8 +106,7 @@ properties:
     description: >-
       Neighbour term of the graph layers: mean (code-as-run) or sum (the paper's equation).
       With |N_i| = k for every robot the two are the same function class (Theta2 scaled by
-      1/k); mean starts at a better scale and trained faster (0.195 vs 0.238 m held-out
-      error after 9000 updates, one seed).
+      1/k); the choice was measured on the validation fields (docs/statistics.md).
     default: mean
   normalize_obs:
     type: boolean
@@ -140,8 +139,17 @@ properties:
     default: 4
   eval_split:
     type: string
-    enum: [train, test]
+    enum: [train, val, test]
     description: >-
-      Wind split of the held-out evaluation; for the training curves only, never used to
-      select a checkpoint.
-    default: test
+      Wind split of the held-out evaluation during training: val (the validation fields,
+      train.val_fields), train or test. For the training curves and design choices only,
+      never used to select a checkpoint; the test fields serve the frozen evaluation only.
+    default: val
+  val_fields:
+    type: integer
+    minimum: 0
+    description: >-
+      Recorded train fields held out as the validation split, count: drawn from the
+      profile's root seed (windswarm.swarm.winds.validation_ids), never trained on; index.csv
+      keeps its train/test split. 0: no validation split, SAC trains on every train field.
+    default: 5

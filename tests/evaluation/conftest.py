@@ -1,7 +1,9 @@
-"""A tiny profile on the session's real wind fields, a smoke-trained checkpoint and the
-evaluation files of a few methods, built once per session."""
+"""A tiny profile on real wind fields with two test fields (so that a CI over fields exists),
+smoke-trained checkpoints and the evaluation files of a few methods, built once per session."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import pytest
 import torch
@@ -9,7 +11,8 @@ import yaml
 
 torch.set_num_threads(1)
 
-# 3 x 3 teams, 2 s episodes (the small fields hold 8.5 s), 4 episodes in batches of 3
+# 3 x 3 teams, 2 s episodes (the small fields hold 8.5 s), 4 episodes (2 starts in each of
+# the 2 test fields) in batches of 3
 SWARM = {"n": 9, "k": 4, "episode_steps": 30}
 EVALUATION = {
     "episodes": 4,
@@ -27,6 +30,7 @@ TRAIN = {
     "update_ratio": 0.25,
     "log_every": 96,
     "eval_every": 0,
+    "val_fields": 1,  # of the 2 train fields
 }
 
 
@@ -51,8 +55,24 @@ def write_profile(path, wind_dir, **sections) -> str:
 
 
 @pytest.fixture(scope="session")
-def eval_profile(small_wind_dir, tmp_path_factory) -> str:
-    return write_profile(tmp_path_factory.mktemp("profile") / "test.yaml", small_wind_dir)
+def eval_wind_dir(small_wind_config, tmp_path_factory):
+    """4 real fluidsim fields (32 x 32, 8.5 s): 2 test, 2 train (one of them validation)."""
+    from windswarm.wind.dataset import field_path, write_field, write_index
+    from windswarm.wind.generate import simulate_field
+
+    wind = replace(small_wind_config, seed=11, n_fields=4, n_test=2)
+    data_dir = tmp_path_factory.mktemp("eval_wind")
+    paths = [
+        write_field(simulate_field(wind, i), wind, field_path(i, data_dir))
+        for i in range(wind.n_fields)
+    ]
+    write_index(paths, data_dir)
+    return data_dir
+
+
+@pytest.fixture(scope="session")
+def eval_profile(eval_wind_dir, tmp_path_factory) -> str:
+    return write_profile(tmp_path_factory.mktemp("profile") / "test.yaml", eval_wind_dir)
 
 
 @pytest.fixture(scope="session")

@@ -89,3 +89,24 @@ def test_cluster_unit_resamples_fields():
     est = bootstrap.interval_estimates({"m": x}, "mean", 100, 0, clusters=fields)["m"]
     assert est.n_units == 3 and est.ci_method == "t"
     assert est.point == pytest.approx(x.mean())
+
+
+def test_field_unit_covers_where_the_episode_unit_does_not():
+    # 10 fields x 3 episodes; a field effect (sd 1) shared by its episodes plus episode
+    # noise (sd 0.3): episodes of one field correlate at 1 / 1.09 = 0.92, as measured
+    rng = np.random.default_rng(10)
+    trials, true_mean = 2000, 0.0
+    fields = np.tile(np.arange(10), 3)  # episode i in field i mod 10, as the protocol
+    x = rng.normal(0, 1.0, (1, 10, trials))[:, fields] + rng.normal(0, 0.3, (1, 30, trials))
+    cover = {}
+    for unit, clusters in (("episode", None), ("field", fields)):
+        est = bootstrap.interval_estimates({"m": x}, "mean", 10, 0, clusters=clusters)["m"]
+        cover[unit] = np.mean((est.low <= true_mean) & (true_mean <= est.high))
+    assert 0.93 <= cover["field"] <= 0.97  # Student t over 10 independent field means
+    assert cover["episode"] < 0.85  # 30 "independent" episodes: far too narrow
+
+
+def test_a_field_level_interval_needs_two_fields():
+    x = np.random.default_rng(11).normal(size=(1, 4))
+    with pytest.raises(ValueError, match="needs >= 2 fields"):
+        bootstrap.interval_estimates({"m": x}, "mean", 10, 0, clusters=np.zeros(4, int))

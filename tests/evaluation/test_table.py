@@ -23,8 +23,8 @@ def test_load_results_groups_seeds_and_averages_robots(eval_files):
     np.testing.assert_array_equal(results["full"]["position_error"].isel(seed=1), expected)
 
 
-def test_files_of_another_protocol_are_refused(eval_files, small_wind_dir, tmp_path):
-    other = write_profile(tmp_path / "other.yaml", small_wind_dir, seed=6)  # other episodes
+def test_files_of_another_protocol_are_refused(eval_files, eval_wind_dir, tmp_path):
+    other = write_profile(tmp_path / "other.yaml", eval_wind_dir, seed=6)  # other episodes
     out = tmp_path / "tracking_seed6.nc"
     assert evaluate(["--config", other, "--method", "oracle", "--out", str(out)]) == 0
     with pytest.raises(res.ResultsError, match="episode_seed"):
@@ -60,13 +60,16 @@ def test_table_files_blocks_and_bold(eval_files, tmp_path):
     est = {(r["method"], r["column"]): r for r in rows}
     assert est["full", "1 s"]["ci_method"] == "bootstrap" and est["full", "1 s"]["n_seeds"] == "2"
     assert est["tracking", "1 s"]["ci_method"] == "t" and est["tracking", "1 s"]["estimator"] == (
-        "mean"  # mlp_base has one seed, so the mean for every row
+        "mean"  # evaluation.estimator: mean, for every row
     )
+    assert est["tracking", "1 s"]["n_units"] == "2"  # the CI unit is the field: 2 test fields
     assert sum(r["bold"] == "1" for r in rows if r["column"] == "1 s") == 1
     md = (tmp_path / "ablation_table.md").read_text()
     assert md.index("Methods of the paper") < md.index("Only trajectory tracking")
     assert md.index("Ours - full model") < md.index("Classical controllers") < md.index("Oracle")
     assert "*mean Re*" in md
+    assert "the CI unit is the wind field" in md and "2 wind fields x 2 starts" in md
+    assert "Student t over the 2 fields" in md and "Mean over seeds and fields" in md
     tex = (tmp_path / "ablation_table.tex").read_text()
     assert "\\toprule" in tex and "\\emph{Classical controllers (not in the paper)}" in tex
     assert "$\\pm$" in tex and "10^{6}" in tex
@@ -78,6 +81,7 @@ def _synthetic(levels: dict[str, float], seeds: dict[str, int]) -> dict[str, xr.
     """Results as load_results returns them: constant errors over 60 s episodes."""
     time = np.arange(900) / 15
     stats = {"confidence": 0.95, "bootstrap_reps": 200, "iqm_min_seeds": 3, "seed": 0}
+    stats["estimator"] = "auto"
     swarm = {"noise_position": 0.001, "noise_velocity": 0.001, "noise_pressure": 0.1}
     swarm.update(pressure_model="static", force_bound_wind=15.0)
     out = {}
@@ -93,7 +97,7 @@ def _synthetic(levels: dict[str, float], seeds: dict[str, int]) -> dict[str, xr.
             coords={"time": time},
         )
         ds.attrs = dict(
-            method=name, learned=int(name in seeds), n=25, k=12, episodes=20,
+            method=name, learned=int(name in seeds), n=25, k=12, episodes=20, split="test",
             stats={**stats, "ci_unit": "episode"}, swarm_config=json.dumps(swarm),
         )  # fmt: skip
         out[name] = ds
@@ -113,3 +117,26 @@ def test_comparison_has_exact_ratios_next_to_the_papers(tmp_path):
     assert built.columns == ["0 s", "30 s", "60 s", "episode"]
     assert built.times[-1] == pytest.approx(899 / 15)
     assert list(built.bold["full"]) == [False, True, True, True]
+
+
+def test_table_refuses_a_nan_in_a_results_file_naming_it(eval_files, tmp_path, capsys):
+    # a real evaluation file with one episode's error turned NaN, written back to disk
+    bad = tmp_path / "full_seed1_nan.nc"
+    with xr.open_dataset(eval_files["full", 1]) as ds:
+        broken = ds.load()
+    broken["position_error"][0, 0, 1, 3, 5] = np.nan
+    broken.to_netcdf(bad)
+    paths = [str(eval_files["tracking", 0]), str(eval_files["full", 0]), str(bad)]
+    out = tmp_path / "table"
+    assert table.main(["--results", *paths, "--out-dir", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "1 non-finite value(s) of position_error" in err
+    assert "episode 1" in err and "time 5" in err
+    assert not (out / "ablation_table.md").exists()  # nothing half-written
+
+
+def test_comparison_pairs_fields_and_says_so(eval_files, tmp_path):
+    results = res.load_results([eval_files["tracking", 0], eval_files["full", 0]])
+    table.write_comparison(results, tmp_path / "c.md")
+    text = (tmp_path / "c.md").read_text()
+    assert "paired over the shared fields" in text and "not the whole-episode mean" in text

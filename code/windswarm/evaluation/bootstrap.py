@@ -1,12 +1,20 @@
 """Interval estimates across training seeds and episodes (:mod:`windswarm.evaluation.bootstrap`)
 ==============================================================================================
 
-Scores are ``(n_seeds, n_episodes, ...)`` arrays as in :mod:`.metrics`. Every evaluation
-episode is run by every checkpoint (the frozen protocol shares the episodes), so the
-design is *crossed*: a training seed is one checkpoint that plays all episodes. A
-bootstrap replicate therefore redraws, independently and with replacement, the
-``n_seeds`` seeds as whole checkpoints and the ``n_episodes`` episodes (the same episodes
-for every seed), and recomputes the statistic on that ``(n_seeds, n_episodes)`` block.
+Scores are ``(n_seeds, n_units, ...)`` arrays as in :mod:`.metrics`. The unit is what
+varies independently: by default the *wind field* (``evaluation.ci_unit: field``). The
+protocol runs several episodes, from distinct starts, in each test field; they share the
+field's turbulence and their errors correlate at about 0.9, so they are averaged per field
+first (:func:`~.metrics.cluster_means`) and the field means are resampled. A third level
+(episodes within fields) is not resampled: it would add only the small within-field
+spread, which the field means already carry, and resampling the top level alone is the
+conservative choice for nested data.
+
+Every evaluation field is run by every checkpoint (the frozen protocol shares the
+episodes), so the design is *crossed*: a training seed is one checkpoint that plays all
+fields. A bootstrap replicate therefore redraws, independently and with replacement, the
+``n_seeds`` seeds as whole checkpoints and the ``n_units`` fields (the same fields for
+every seed), and recomputes the statistic on that ``(n_seeds, n_units)`` block.
 This is rliable's stratified bootstrap with the strata of our design: rliable redraws
 runs independently within each task, which assumes a separate training run per task
 and would understate the seed-to-seed spread here, where the seeds are shared by all
@@ -206,8 +214,9 @@ def interval_estimates(
 ) -> dict[str, Estimate]:
     """Interval estimates for each method of ``score_dict``.
 
-    A mean from one seed gets the Student-t interval over the episodes (exact for normal
-    episode scores); anything else (several seeds, or the IQM) the bootstrap above.
+    A mean from one seed gets the Student-t interval over the units (fields with
+    ``clusters``, else episodes; exact for normal unit scores); anything else (several
+    seeds, or the IQM) the bootstrap above.
 
     Parameters
     ----------
@@ -231,6 +240,11 @@ def interval_estimates(
         raise ValueError(f"estimator {estimator!r}: choose one of {', '.join(ESTIMATORS)}")
     statistic = ESTIMATORS[estimator]
     out = {}
+    if clusters is not None and len(np.unique(clusters)) < 2:
+        raise ValueError(
+            "a CI over wind fields needs >= 2 fields, the episodes ran in "
+            f"{len(np.unique(clusters))}: evaluate on more fields or set evaluation.ci_unit"
+        )
     for name, scores in score_dict.items():
         scores = np.asarray(scores, dtype=np.float64)
         if clusters is not None:

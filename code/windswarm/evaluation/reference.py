@@ -1,26 +1,51 @@
-"""Shipping checkpoints with their reference numbers (:mod:`windswarm.evaluation.reference`).
+"""The shipped checkpoints' committed reference (:mod:`windswarm.evaluation.reference`)
+======================================================================================
 
-``windswarm ship-checkpoints --checkpoint-dir checkpoints --results results/eval/*/seed*.nc``
-writes, into the checkpoint folder,
+``checkpoints/reference_eval.json`` is a committed reference: for each shipped checkpoint of
+the ablation, its sha256, the protocol's episode seed and, per evaluation episode, the
+episode's wind field and its mean position error (m, over robots and steps). The normal
+pipeline never rewrites it. Two commands:
 
-- ``SHA256SUMS``: the sha256 of every checkpoint, sidecar and training curve (``windswarm verify
-  --checkpoints checkpoints`` checks it);
-- ``reference_eval.json``: for each evaluated checkpoint, its sha256 and the mean
-  position error (m) of every protocol episode with the episode's wind field, so that a
-  user (and ``tests/test_shipped_checkpoints.py``) can re-run one field and compare.
+- ``windswarm check-reference --checkpoint-dir checkpoints --results results/eval/*/seed*.nc
+  --report results/reference_check.md`` compares fresh evaluations with the committed
+  reference (the ``check_reference`` rule of ``snakemake all``). Each checkpoint is
+  ``equal`` (to the 7 stored decimals), ``within tolerance`` (the largest deviation and its
+  episode are given), ``MISMATCH`` (the first episode beyond the tolerance), ``checkpoint
+  changed`` (its sha256 is not the reference's: retrained or replaced), ``protocol
+  changed`` (other episodes or fields), ``not in reference`` or ``not evaluated``. It
+  writes the report, prints one summary line and exits 0 (``--strict``: 1 unless every
+  checkpoint is equal or within tolerance). A mismatch warns rather than stops the
+  workflow: the fresh figures are still built and the report says what differs.
+- ``windswarm ship-checkpoints --write --checkpoint-dir checkpoints --results ...`` writes
+  a new reference and ``checkpoints/SHA256SUMS`` (the ``new_reference`` target:
+  ``snakemake --cores 2 new_reference``). Without ``--write`` it refuses.
+
+The tolerance (:data:`RTOL`, :data:`ATOL`) covers what legitimately moves a shipped
+checkpoint's numbers: wind fields regenerated on other hardware, which verify calls
+"equivalent" (not bit-identical), and the last bits of batched arithmetic. Measured with
+``code/benchmarks/reference_tolerance.py`` (docs/statistics.md): those move an episode's
+error by at most about 1e-6 relative; another training seed or a 1e-3 perturbation of
+the wind moves it by 1e-3 or more.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import xarray as xr
 
+from windswarm.cli import command_help
 from windswarm.integrity import atomic_write_text, file_sha256, write_sums
 
 REFERENCE_NAME = "reference_eval.json"
+DECIMALS = 7  # stored decimals of an episode's error, m
+RTOL = 1e-4  # relative tolerance of an episode's error (measured deviations <= ~1e-6)
+ATOL = 1e-6  # m: absolute floor, for the near-zero errors of the observer variants
+OK_STATUSES = ("equal", "within tolerance")
 
 
 def episode_errors(path: str | Path) -> dict[str, object]:
@@ -34,20 +59,187 @@ def episode_errors(path: str | Path) -> dict[str, object]:
             "episodes": {
                 str(int(e)): {
                     "field_id": int(ds["field_id"].sel(episode=e)),
-                    "position_error_m": round(float(error.sel(episode=e)), 7),
+                    "position_error_m": round(float(error.sel(episode=e)), DECIMALS),
                 }
                 for e in ds["episode"].values
             },
         }
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="windswarm ship-checkpoints", description=__doc__)
+def within(fresh: float, reference: float, rtol: float = RTOL, atol: float = ATOL) -> bool:
+    """``|fresh - reference| <= atol + rtol |reference|`` (errors in m)."""
+    return abs(fresh - reference) <= atol + rtol * abs(reference)
+
+
+@dataclass
+class Check:
+    """The comparison of one checkpoint's fresh evaluation with its reference entry."""
+
+    checkpoint: str
+    status: str
+    detail: str
+    max_deviation_m: float | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status in OK_STATUSES
+
+
+def compare_entry(name: str, fresh: dict, reference: dict | None) -> Check:
+    """Compare the :func:`episode_errors` of a fresh evaluation with a reference entry."""
+    if reference is None:
+        return Check(name, "not in reference", "a checkpoint the reference does not list")
+    if fresh["checkpoint_sha256"] != reference["checkpoint_sha256"]:
+        return Check(
+            name,
+            "checkpoint changed",
+            f"sha256 {fresh['checkpoint_sha256'][:12]}, reference "
+            f"{reference['checkpoint_sha256'][:12]} (retrained or replaced: not comparable)",
+        )
+    ours, theirs = fresh["episodes"], reference["episodes"]
+    common = sorted(set(ours) & set(theirs), key=int)
+    same_layout = fresh["episode_seed"] == reference["episode_seed"] and all(
+        ours[e]["field_id"] == theirs[e]["field_id"] for e in common
+    )
+    if not same_layout or not common:
+        return Check(
+            name,
+            "protocol changed",
+            f"{len(ours)} episodes, episode seed {fresh['episode_seed']}; the reference has "
+            f"{len(theirs)}, episode seed {reference['episode_seed']}, other fields",
+        )
+    numbers = _compare_numbers(ours, theirs, common)
+    if set(ours) != set(theirs):  # episodes added or removed: a protocol change
+        return Check(
+            name,
+            "protocol changed",
+            f"{len(ours)} episodes, the reference {len(theirs)}; the {len(common)} common "
+            f"episodes: {numbers.status}, {numbers.detail}",
+            numbers.max_deviation_m,
+        )
+    return Check(name, numbers.status, numbers.detail, numbers.max_deviation_m)
+
+
+def _compare_numbers(ours: dict, theirs: dict, episodes: list[str]) -> Check:
+    worst, worst_episode, first_bad = 0.0, episodes[0], None
+    for episode in episodes:
+        a, b = ours[episode]["position_error_m"], theirs[episode]["position_error_m"]
+        if abs(a - b) > worst:
+            worst, worst_episode = abs(a - b), episode
+        if first_bad is None and not within(a, b):
+            first_bad = (episode, a, b)
+    if first_bad is not None:
+        episode, a, b = first_bad
+        field = ours[episode]["field_id"]
+        return Check(
+            "",
+            "MISMATCH",
+            f"episode {episode} (field {field}): {a:.7f} m, reference {b:.7f} m "
+            f"(beyond {RTOL:g} relative + {ATOL:g} m); largest deviation {worst:.2e} m",
+            worst,
+        )
+    if worst == 0.0:
+        return Check("", "equal", f"{len(episodes)} episodes equal to {DECIMALS} decimals", 0.0)
+    return Check(
+        "",
+        "within tolerance",
+        f"largest deviation {worst:.2e} m in episode {worst_episode} "
+        f"(tolerance {RTOL:g} relative + {ATOL:g} m)",
+        worst,
+    )
+
+
+def check(folder: Path, results: list[str]) -> list[Check]:
+    """One :class:`Check` per checkpoint in the fresh ``results`` or the reference."""
+    path = folder / REFERENCE_NAME
+    reference = json.loads(path.read_text()) if path.is_file() else {}
+    checks, seen = [], set()
+    for result in sorted(results):
+        fresh = episode_errors(result)
+        name = _relative(Path(fresh["checkpoint"]), folder)
+        seen.add(name)
+        checks.append(compare_entry(name, fresh, reference.get(name)))
+    for name in sorted(set(reference) - seen):
+        checks.append(Check(name, "not evaluated", "in the reference, but no fresh evaluation"))
+    return checks
+
+
+def _relative(checkpoint: Path, folder: Path) -> str:
+    try:
+        return checkpoint.resolve().relative_to(folder.resolve()).as_posix()
+    except ValueError:
+        return checkpoint.as_posix()
+
+
+def summary(checks: list[Check], folder: Path) -> str:
+    """The one line the workflow's log shows."""
+    bad = [c for c in checks if not c.ok]
+    if not (folder / REFERENCE_NAME).is_file():
+        return f"reference check: no committed {folder / REFERENCE_NAME}; nothing compared"
+    if not bad:
+        return (
+            f"reference check OK: {len(checks)} checkpoints equal or within tolerance of "
+            f"{folder / REFERENCE_NAME}"
+        )
+    kinds = sorted({c.status for c in bad})
+    return (
+        f"reference check WARNING: {len(bad)} of {len(checks)} checkpoints differ from "
+        f"{folder / REFERENCE_NAME} ({', '.join(kinds)})"
+    )
+
+
+def report(checks: list[Check], folder: Path) -> str:
+    """The Markdown report: one row per checkpoint."""
+    lines = [
+        "# Fresh evaluations against the committed reference",
+        "",
+        f"Reference: `{folder / REFERENCE_NAME}` (never rewritten by `snakemake all`; "
+        "`snakemake --cores 2 new_reference` writes a new one). Tolerance per episode: "
+        f"{RTOL:g} relative + {ATOL:g} m (windswarm.evaluation.reference).",
+        "",
+        summary(checks, folder),
+        "",
+        "| checkpoint | status | detail |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {c.checkpoint} | {c.status} | {c.detail} |" for c in checks]
+    return "\n".join(lines) + "\n"
+
+
+def check_main(argv: list[str] | None = None) -> int:
+    """Entry point of ``windswarm check-reference``."""
+    parser = argparse.ArgumentParser(**command_help("check-reference"))
     parser.add_argument("--checkpoint-dir", required=True, type=Path)
     parser.add_argument("--results", nargs="+", required=True, help="evaluations of checkpoints")
+    parser.add_argument("--report", required=True, type=Path, help="Markdown report to write")
+    parser.add_argument("--strict", action="store_true", help="exit 1 on any difference")
     args = parser.parse_args(argv)
+    checks = check(args.checkpoint_dir, args.results)
+    args.report.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.report, report(checks, args.checkpoint_dir))
+    line = summary(checks, args.checkpoint_dir)
+    print(f"{line}; details in {args.report}")
+    return 1 if args.strict and any(not c.ok for c in checks) else 0
 
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``windswarm ship-checkpoints``: write a new reference (``--write``)."""
+    parser = argparse.ArgumentParser(**command_help("ship-checkpoints"))
+    parser.add_argument("--checkpoint-dir", required=True, type=Path)
+    parser.add_argument("--results", nargs="+", required=True, help="evaluations of checkpoints")
+    parser.add_argument(
+        "--write", action="store_true", help="really replace the committed reference"
+    )
+    args = parser.parse_args(argv)
     folder = args.checkpoint_dir
+    if not args.write:
+        print(
+            f"windswarm ship-checkpoints: this replaces the committed {folder / REFERENCE_NAME} "
+            "and SHA256SUMS; pass --write (or run `snakemake --cores 2 new_reference`)",
+            file=sys.stderr,
+        )
+        return 2
+
     shipped = sorted(p for p in folder.rglob("*") if p.suffix in (".pt", ".json", ".csv")
                      and ".resume" not in p.name and p.name != REFERENCE_NAME)  # fmt: skip
     reference = {}
@@ -55,8 +247,10 @@ def main(argv: list[str] | None = None) -> int:
         entry = episode_errors(path)
         ckpt = Path(entry["checkpoint"])
         if file_sha256(ckpt) != entry["checkpoint_sha256"]:
-            raise SystemExit(f"{path}: evaluated {ckpt} has changed since (sha256 differs)")
-        reference[ckpt.relative_to(folder).as_posix()] = entry
+            print(f"windswarm ship-checkpoints: {path}: evaluated {ckpt} has changed since "
+                  "(sha256 differs); evaluate it again", file=sys.stderr)  # fmt: skip
+            return 1
+        reference[_relative(ckpt, folder)] = entry
     atomic_write_text(folder / REFERENCE_NAME, json.dumps(reference, indent=1, sort_keys=True))
     write_sums(folder, shipped + [folder / REFERENCE_NAME])
     print(f"{folder}: {len(shipped)} files in SHA256SUMS, {len(reference)} reference evaluations")

@@ -9,9 +9,11 @@
   a mean-Re row, one row per method: the paper's rows (Table I) first, then the
   classical controllers, then the learned variants beyond the paper, in separate
   blocks. Each cell is the estimate and half the width of its 95 % CI; the CSV has both
-  ends. One estimator for the whole table (the mean, or the IQM when every learned
-  method has ``iqm_min_seeds`` seeds). The lowest error of each column is bold, among
-  the methods that do not read the true drag (the oracle is the floor, not a rival).
+  ends. One estimator for the whole table (``evaluation.estimator``: the mean by default)
+  and one CI unit (``evaluation.ci_unit``: the wind field by default); the caption says
+  which. Non-finite scores are refused, naming the file. The lowest error of each column
+  is bold, among the methods that do not read the true drag (the oracle is the floor,
+  not a rival).
 - ``paper_comparison.md``: the mean (the paper's statistic) next to the paper's Table I
   value in each cell, and each method's error as a ratio to tracking only, ours (with a
   paired bootstrap CI) and the paper's.
@@ -32,9 +34,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from windswarm.cli import command_help
 from windswarm.evaluation import bootstrap, metrics
 from windswarm.evaluation.protocol import LABELS
-from windswarm.evaluation.results import load_results, summarize, time_index
+from windswarm.evaluation.results import ResultsError, load_results, summarize, time_index
 
 # ---- the paper's Table I (REFERENCE.md section 2): mean position error, m
 PAPER_TIMES = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
@@ -97,9 +100,29 @@ def ordered_rows(names: list[str]) -> list[tuple[str, str]]:
 
 
 def _estimator(results: dict[str, xr.Dataset], names: list[str]) -> str:
-    counts = {n: results[n].sizes["seed"] for n in names if results[n].attrs["learned"]}
     stats = results[names[0]].attrs["stats"]
+    if stats["estimator"] != "auto":
+        return stats["estimator"]
+    counts = {n: results[n].sizes["seed"] for n in names if results[n].attrs["learned"]}
     return bootstrap.choose_estimator(counts, stats["iqm_min_seeds"])
+
+
+def _units(results: dict[str, xr.Dataset]) -> tuple[str, int, int]:
+    """The CI unit ("field" or "episode"), the number of units and episodes per unit."""
+    first = next(iter(results.values()))
+    episodes = first.sizes["episode"]
+    if first.attrs["stats"]["ci_unit"] != "field":
+        return "episode", episodes, 1
+    fields = len(np.unique(first["field_id"].values))
+    return "field", fields, episodes // fields
+
+
+def _paired(results: dict[str, xr.Dataset], x: np.ndarray) -> np.ndarray:
+    """Scores ``(S, E, ...)`` -> per CI unit: field means with the field unit."""
+    first = next(iter(results.values()))
+    if first.attrs["stats"]["ci_unit"] != "field":
+        return x
+    return metrics.cluster_means(x, first["field_id"].values)
 
 
 def build_table(results: dict[str, xr.Dataset], times: list[float]) -> Table:
@@ -151,15 +174,23 @@ def _describe(table: Table, results: dict[str, xr.Dataset]) -> str:
     stats = first["stats"]
     what = {"mean": "mean", "iqm": "interquartile mean (IQM)"}[table.estimator]
     seeds = sorted({e.n_seeds for n, e in table.estimates.items() if results[n].attrs["learned"]})
-    unit = (
-        "episode" if stats["ci_unit"] == "episode" else "wind field (episodes averaged per field)"
-    )
+    unit, n_units, per_unit = _units(results)
+    if unit == "field":
+        over = (
+            f"{first['episodes']} {first['split']} episodes ({n_units} wind fields x {per_unit} "
+            "starts) shared by every method; the CI unit is the wind field: the episodes of a "
+            "field are averaged first"
+        )
+    else:
+        over = (
+            f"{first['episodes']} {first['split']} episodes shared by every method; the CI unit "
+            "is the episode (treated as independent)"
+        )
     return (
-        f"Position error (m) of n = {first['n']} robots, k = {first['k']}, over "
-        f"{first['episodes']} test episodes shared by every method; {what} over seeds and "
-        f"episodes of the robot-mean error, ± half the width of its "
-        f"{100 * stats['confidence']:g} % CI (Student t over the {unit}s for one seed, "
-        f"else a seed x {stats['ci_unit']} bootstrap, {stats['bootstrap_reps']} replicates). "
+        f"Position error (m) of n = {first['n']} robots, k = {first['k']}, over {over}. "
+        f"{what.capitalize()} over seeds and {unit}s of the robot-mean error, ± half the width "
+        f"of its {100 * stats['confidence']:g} % CI (Student t over the {n_units} {unit}s for "
+        f"one seed, else a seed x {unit} bootstrap, {stats['bootstrap_reps']} replicates). "
         f"Learned methods: {'/'.join(map(str, seeds)) or '-'} training seed(s); classical "
         f"controllers have none. 'episode' is the mean over the whole episode; the last time "
         f"column reads the last step ({table.times[-1]:.2f} s). Bold: lowest error among the "
@@ -309,7 +340,8 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         "",
         "Generated by `windswarm.evaluation.table` from the evaluation files. Every cell is "
         "**ours / paper**. Ours is the mean (the paper's statistic) over "
-        f"{first.attrs['episodes']} test episodes and the training seeds of the robot-mean "
+        f"{first.attrs['episodes']} {first.attrs['split']} episodes and the training seeds of "
+        "the robot-mean "
         f"position error, n = {first.attrs['n']}, k = {first.attrs['k']}; the paper's values are "
         "its Table I (REFERENCE.md section 2). '10-60 s avg' averages the six instants "
         "10, ..., 60 s of each table the same way.",
@@ -336,20 +368,23 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         "## Ratio to tracking only (dimensionless)",
         "",
         f"Ours with its {100 * stats['confidence']:g} % CI from a bootstrap paired over the "
-        "shared episodes (seeds of the learned method redrawn too); below 1 means better than "
-        "tracking only. At 0 s every robot of ours starts on its target, so no ratio exists.",
+        f"shared {_units(results)[0]}s (the same draw for both methods; seeds of the learned "
+        "method redrawn too); below 1 means better than tracking only. Each column's ratio "
+        "divides the two methods' means at that instant; '10-60 s avg' divides their averages "
+        "of the six instants 10, 20, ..., 60 s (not the whole-episode mean). At 0 s every robot "
+        "of ours starts on its target, so no ratio exists.",
         "",
         "| method | " + " | ".join(cols) + " |",
         "|---|" + "---|" * len(cols),
     ]
     if "tracking" in results:
-        base = ours("tracking")
+        base = _paired(results, ours("tracking"))
         for name in names:
             if name == "tracking":
                 continue
             rng = np.random.default_rng(stats["seed"])
             point, ci = bootstrap.ratio_ci(
-                ours(name),
+                _paired(results, ours(name)),
                 base,
                 metrics.aggregate_mean,
                 stats["bootstrap_reps"],
@@ -395,7 +430,7 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: write the ablation table (.tex, .md, .csv) and paper_comparison.md."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[1])
+    parser = argparse.ArgumentParser(**command_help("ablation-table"))
     parser.add_argument("--results", nargs="+", required=True, help="evaluation .nc files")
     parser.add_argument("--out-dir", required=True, type=Path, help="folder, e.g. figures")
     parser.add_argument(
@@ -403,7 +438,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
 
-    results = load_results(args.results, [VARIABLE])
+    try:
+        results = load_results(args.results, [VARIABLE])
+    except ResultsError as exc:
+        print(f"windswarm ablation-table: {exc}", file=sys.stderr)
+        return 2
     first = next(iter(results.values())).attrs
     times = args.times or json.loads(first["eval_config"])["table_times"]
     table = build_table(results, times)
