@@ -20,6 +20,31 @@ rule generate_wind:
         " --out {output.nc} > {log} 2>&1"
 
 
+if WIND.source == "fetch":
+    if not RECORDED_INDEX:
+        raise ConfigError(
+            f"wind.source: fetch needs the committed {WIND_DIR}/index.csv and SHA256SUMS"
+        )
+
+    # wind.source: fetch downloads the canonical files (checked against the committed
+    # SHA256SUMS, resumed when interrupted) instead of simulating them
+    rule fetch_wind:
+        output:
+            nc=f"{WIND_DIR}/wind_{{id}}.nc",
+        log:
+            f"{RESULTS}/logs/fetch_wind/{{id}}.log",
+        resources:
+            runtime=30,
+        params:
+            url=WIND.url,
+            data_dir=lambda w, output: os.path.dirname(output.nc),
+        shell:
+            "windswarm fetch --ids {wildcards.id} --url {params.url:q}"
+            " --dest {params.data_dir} > {log} 2>&1"
+
+    ruleorder: fetch_wind > generate_wind
+
+
 if RECORDED_INDEX:
 
     # a recorded (committed) index is the reference: regenerated files are checked

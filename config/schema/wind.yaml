@@ -120,3 +120,16 @@ properties:
     default: 4
     minimum: 1
     maximum: 9
+  source:
+    type: string
+    description: 'Where the wind stage gets the files: generate (fluidsim) or fetch (download
+      the canonical files from url and check them against the committed SHA256SUMS).'
+    default: generate
+    enum:
+    - generate
+    - fetch
+  url:
+    type: string
+    description: 'Base URL of a wind release for source: fetch (the canonical one is not published
+      yet; empty: none).'
+    default: ''

@@ -61,6 +61,12 @@ class WindConfig:
     """A field above the bound is re-simulated with u -> c u, c = safety * bound / max."""
     compression_level: int = 4
     """zlib level of the netCDF variables (1-9)."""
+    source: str = "generate"
+    """Where the wind stage gets the files: ``generate`` (fluidsim) or ``fetch`` (download the
+    canonical files from ``url`` and check them against the committed SHA256SUMS)."""
+    url: str = ""
+    """Base URL of a wind release for ``source: fetch`` (the canonical one is not published
+    yet; empty: none)."""
 
     def __post_init__(self) -> None:
         from windswarm.config import ConfigError
@@ -75,6 +81,10 @@ class WindConfig:
              f"wind.forcing_nkmin: {self.forcing_nkmin} exceeds forcing_nkmax"),
             (abs(self.spinup / self.frame_period - round(self.spinup / self.frame_period)) < 1e-9,
              f"wind.spinup: {self.spinup} s is not a multiple of frame_period"),
+            (self.source in ("generate", "fetch"),
+             f"wind.source: {self.source!r} is neither 'generate' nor 'fetch'"),
+            (self.source != "fetch" or bool(self.url),
+             "wind.source: fetch needs wind.url (the canonical release is not published yet)"),
         ]  # fmt: skip
         for ok, message in checks:
             if not ok:
