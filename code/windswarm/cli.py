@@ -1,21 +1,30 @@
-"""The ``windswarm`` command line (:mod:`windswarm.cli`)
-=======================================================
+"""The ``windswarm`` command line (:mod:`windswarm.cli`).
 
-``windswarm <command> [options]`` (also ``python -m windswarm``). Each command lives
-in the stage that owns it and is imported only when called, so ``windswarm verify``
-does not pay for importing torch.
+``windswarm <command> [options]`` (also ``python -m windswarm``). Each command lives in
+the stage that owns it and is imported only when called, so ``windswarm verify`` does not
+pay for importing torch. Its help (``windswarm <command> --help``) takes its name,
+description and example from this module: a command builds its parser with
+``argparse.ArgumentParser(**command_help("<command>"))``.
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib
+import subprocess
 import sys
+import textwrap
+from importlib import metadata
+from pathlib import Path
 
-# command -> "module:function"; each function takes argv (list[str]) and returns an exit code.
+# command -> ("module:function", one-line summary); each function takes argv (list[str])
+# and returns an exit code. Describe a new command in DETAILS too.
 COMMANDS: dict[str, tuple[str, str]] = {
     "generate-wind": ("windswarm.wind.commands:generate_wind", "simulate one wind field"),
     "index-wind": ("windswarm.wind.commands:index_wind", "write index.csv and SHA256SUMS"),
     "verify": ("windswarm.wind.commands:verify", "check files against index and SHA256SUMS"),
+    "fetch": ("windswarm.wind.fetch:fetch_command", "download the canonical wind files"),
+    "pack": ("windswarm.wind.fetch:pack_command", "wind release archive and its manifest"),
     "plot-re-evolution": ("windswarm.plots.re_evolution:main", "figures/re_evolution.pdf"),
     "plot-wind-snapshots": ("windswarm.plots.wind_snapshots:main", "figures/wind_snapshots.pdf"),
     "plot-scenario": ("windswarm.plots.scenario:main", "figures/scenario.pdf (paper Fig. 1)"),
@@ -23,6 +32,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("windswarm.training.commands:train", "train a SAC agent"),
     "plot-training-curves": ("windswarm.plots.training_curves:main", "figures/training_curves.pdf"),
     "evaluate": ("windswarm.evaluation.commands:evaluate", "frozen evaluation of a method"),
+    "export-results": (
+        "windswarm.evaluation.commands:export_results",
+        "compact per-episode results (runs/default/results/)",
+    ),
+    "check-reference": (
+        "windswarm.evaluation.reference:check_main",
+        "compare evaluations with checkpoints/reference_eval.json",
+    ),
     "ship-checkpoints": (
         "windswarm.evaluation.reference:main",
         "checkpoints/SHA256SUMS and reference_eval.json",
@@ -41,24 +58,223 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "plot-ablation": ("windswarm.plots.ablation:main", "figures/ablation.pdf (Exp. 3)"),
 }
 
+# command -> (one-paragraph description, example line); plain text
+DETAILS: dict[str, tuple[str, str]] = {
+    "generate-wind": (
+        "Simulate one turbulent wind field with fluidsim's 2-D Navier-Stokes solver, as the "
+        "profile's wind section says, and write it as a CF netCDF file (u, v, static p, "
+        "vorticity, Reynolds number; 0.1 s frames). The field's seeds derive from the profile "
+        "seed and the field id, so the same profile and id give the same field. The file "
+        "appears only when complete.",
+        "windswarm generate-wind --config config/smoke.yaml --id 0 "
+        "--out wind_data/smoke/wind_000.nc",
+    ),
+    "index-wind": (
+        "Write index.csv (one line per field: id, split, seeds, Re, max speed, sha256) and "
+        "SHA256SUMS for a folder of wind files. A recorded index is a reference: when "
+        "regenerated files do not match it, the command refuses and names each field that "
+        "differs (--force to write a new reference).",
+        "windswarm index-wind wind_data/smoke/wind_*.nc --data-dir wind_data/smoke",
+    ),
+    "verify": (
+        "Check wind files against index.csv and SHA256SUMS (and, with --checkpoints, the "
+        "shipped checkpoints against their SHA256SUMS). Prints one line per file and exits "
+        "non-zero naming every missing, truncated, altered or malformed file.",
+        "windswarm verify wind_data --checkpoints checkpoints",
+    ),
+    "fetch": (
+        "Download the canonical wind files instead of regenerating them, with pooch, and check "
+        "each against the committed SHA256SUMS: an interrupted transfer is resumed, a file "
+        "whose checksum differs is refused, named and not kept. The canonical release is not "
+        "published yet: give --url (or wind.url in the profile) of a folder serving the files.",
+        "windswarm fetch --ids 3 17 --url http://127.0.0.1:8000 --dest wind_data",
+    ),
+    "pack": (
+        "For maintainers: check every wind file of a folder against its SHA256SUMS and write "
+        "the release archive (wind files, index.csv, SHA256SUMS, data card; fixed owners and "
+        "times, so the same files give the same archive) and its sha256 manifest.",
+        "windswarm pack wind_data --out dist",
+    ),
+    "plot-re-evolution": (
+        "Plot the mean Reynolds number of the flow over time for every field of a wind "
+        "folder, train and test fields apart, beside the paper's values.",
+        "windswarm plot-re-evolution --data-dir wind_data --out figures/re_evolution.pdf",
+    ),
+    "plot-wind-snapshots": (
+        "Plot snapshots of one wind field: vorticity with velocity arrows at a few instants.",
+        "windswarm plot-wind-snapshots --wind wind_data/wind_000.nc "
+        "--out figures/wind_snapshots.pdf",
+    ),
+    "plot-scenario": (
+        "Plot the paper's Fig. 1: 36 robots holding a 6 x 6 formation with trajectory "
+        "tracking only in one wind field, at four instants, with the wind as arrows.",
+        "windswarm plot-scenario --config config/default.yaml --wind wind_data/wind_000.nc "
+        "--out figures/scenario.pdf",
+    ),
+    "rollout": (
+        "Run a compensation controller in the swarm simulator for a number of episodes (one "
+        "batch; episode i in field i mod F of the split) and write the full record (errors, "
+        "forces, positions, reward, Re) as netCDF. The controller is a built-in name "
+        "(tracking, observer, integral, oracle) or the import path package.module:Class of "
+        "your own CompensationController.",
+        "windswarm rollout --config config/default.yaml --controller observer --noise code "
+        "--out results/rollout/observer.nc",
+    ),
+    "train": (
+        "Train one learned model (a name of windswarm.agents.MODELS) with soft actor-critic on "
+        "the training winds, as the profile's train and swarm sections say; write the "
+        "checkpoint, its JSON sidecar and the training curve. Killed and started again with "
+        "the same arguments, it resumes from its last periodic save.",
+        "windswarm train --config config/smoke.yaml --model full --seed 0 "
+        "--out checkpoints/smoke/full/seed0.pt",
+    ),
+    "plot-training-curves": (
+        "Plot the training curves (return over environment steps) of the trained models, one "
+        "colour per method, mean and range over seeds.",
+        "windswarm plot-training-curves --curves checkpoints/*/seed*.curves.csv "
+        "--out figures/training_curves.pdf",
+    ),
+    "evaluate": (
+        "Run the frozen evaluation protocol on one method and write its per-step, per-robot "
+        "record as netCDF: the same test episodes (fields, starts, sensor noise) for every "
+        "method. The method is a built-in classical controller, a model of "
+        "windswarm.agents.registry with its --checkpoint, your own controller by import path "
+        "(package.module:Class or file.py:Class; its class declares name, label and "
+        "learned), or a checkpoint of your own network through --factory package.module:build.",
+        "windswarm evaluate --config config/default.yaml --method "
+        "code/examples/custom_controller.py:HalfObserver --out results/eval/half_observer.nc",
+    ),
+    "export-results": (
+        "Write compact per-episode results of evaluation files: the robot-mean position error "
+        "of every method, training seed and episode at the table times and over the episode "
+        "(CSV), with the protocol they were evaluated under (protocol.json). A new method's "
+        "row can then be estimated beside these without rerunning them "
+        "(windswarm.evaluation.results.load_compact and combine). Refuses to replace earlier "
+        "results unless --overwrite.",
+        "windswarm export-results --results results/eval/classical/*.nc "
+        "results/eval/*/seed*.nc --out-dir runs/default/results",
+    ),
+    "check-reference": (
+        "Compare fresh evaluations of the shipped checkpoints with the committed "
+        "checkpoints/reference_eval.json, within the tolerance of "
+        "windswarm.evaluation.reference, and write a report naming each checkpoint's status.",
+        "windswarm check-reference --checkpoint-dir checkpoints --results "
+        "results/eval/*/seed*.nc --report results/reference_check.md",
+    ),
+    "ship-checkpoints": (
+        "Write checkpoints/SHA256SUMS and a new committed reference_eval.json (per-episode "
+        "errors of each shipped checkpoint) from their evaluations. It replaces a committed "
+        "reference, so it refuses without --write.",
+        "windswarm ship-checkpoints --write --checkpoint-dir checkpoints "
+        "--results results/eval/*/seed*.nc",
+    ),
+    "ablation-table": (
+        "Write the ablation table (ablation_table.tex, .md and .csv: position error at the "
+        "table times and over the episode, with 95 % CIs, one row per method) and "
+        "paper_comparison.md (every cell next to the paper's Table I, and ratios to tracking "
+        "only) from evaluation files that share one protocol.",
+        "windswarm ablation-table --results results/eval/classical/*.nc "
+        "results/eval/*/seed*.nc --out-dir figures",
+    ),
+    "plot-position-velocity-error": (
+        "Plot Experiment 1 (the paper's Fig. 4): position and velocity error over time of the "
+        "full model against tracking only, with 95 % CI bands.",
+        "windswarm plot-position-velocity-error --results results/eval/full/seed*.nc "
+        "results/eval/classical/tracking.nc --out figures/position_velocity_error.pdf",
+    ),
+    "plot-control-signal": (
+        "Plot the control force magnitude of Experiment 1 (the paper's Fig. 5): the full "
+        "model's total force and its tracking component against tracking only.",
+        "windswarm plot-control-signal --results results/eval/full/seed*.nc "
+        "results/eval/classical/tracking.nc --out figures/control_signal.pdf",
+    ),
+    "plot-sensitivity-k": (
+        "Plot Experiment 2 (the paper's Fig. 6): position error over time of the full model "
+        "trained and tested with k neighbours, one curve per k.",
+        "windswarm plot-sensitivity-k --results results/eval/sensitivity_k/k*/seed*.nc "
+        "--out figures/sensitivity_k.pdf",
+    ),
+    "plot-sensitivity-formation": (
+        "Plot Experiment 2 (the paper's Fig. 7): heat map of the episode-mean position error "
+        "of the full model trained with n_train robots and tested with n_test robots.",
+        "windswarm plot-sensitivity-formation --results "
+        "results/eval/sensitivity_n/train*/test*/seed*.nc --out figures/sensitivity_formation.pdf",
+    ),
+    "plot-ablation": (
+        "Plot Experiment 3 (the paper's Fig. 8): (a) position error over time of the ablation "
+        "methods with the classical controllers, log scale; (b) the episode-mean error of "
+        "every evaluated method with its 95 % CI.",
+        "windswarm plot-ablation --results results/eval/classical/*.nc "
+        "results/eval/*/seed*.nc --out figures/ablation.pdf",
+    ),
+}
+
+
+def command_help(name: str) -> dict:
+    """Keyword arguments of ``argparse.ArgumentParser`` for command ``name``.
+
+    Gives its ``prog`` ("windswarm <name>"), its description and an example line.
+    """
+    summary = COMMANDS[name][1] if name in COMMANDS else ""
+    description, example = DETAILS.get(name, (summary, ""))
+    return {
+        "prog": f"windswarm {name}",
+        "description": textwrap.fill(description, width=88),
+        "epilog": f"example:\n  {example}" if example else None,
+        "formatter_class": argparse.RawDescriptionHelpFormatter,
+    }
+
+
+def version() -> str:
+    """``windswarm <version>`` and, in a git checkout, the commit."""
+    try:
+        text = f"windswarm {metadata.version('windswarm')}"
+    except metadata.PackageNotFoundError:
+        text = "windswarm (not installed)"
+    root = Path(__file__).resolve().parents[2]
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return f"{text} (commit {commit})" if commit else text
+
 
 def _usage() -> str:
     width = max(map(len, COMMANDS))
     rows = "\n".join(f"  {name:<{width}}  {help_}" for name, (_, help_) in COMMANDS.items())
-    return f"usage: windswarm <command> [options]\n\ncommands:\n{rows}\n"
+    return (
+        "usage: windswarm <command> [options]\n"
+        "       windswarm --version\n\n"
+        f"commands:\n{rows}\n\n"
+        "windswarm <command> --help describes a command and gives an example.\n"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``windswarm``: dispatch to the command's function."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
         print(_usage())
+        return 0
+    if argv[0] in ("-V", "--version"):
+        print(version())
         return 0
     name, rest = argv[0], argv[1:]
     if name not in COMMANDS:
         print(f"windswarm: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
         return 2
     module, func = COMMANDS[name][0].split(":")
-    return int(getattr(importlib.import_module(module), func)(rest) or 0)
+    # a parser that sets no prog of its own is still named after its command
+    saved, sys.argv[0] = sys.argv[0], f"windswarm {name}"
+    try:
+        return int(getattr(importlib.import_module(module), func)(rest) or 0)
+    finally:
+        sys.argv[0] = saved
 
 
 if __name__ == "__main__":

@@ -141,8 +141,11 @@ properties:
     exclusiveMinimum: 0
   controller:
     type: string
-    enum: [tracking, observer, integral, oracle]
-    description: Compensation controller of `windswarm rollout`; tracking means none.
+    # the built-in names (windswarm.swarm.controllers.CONTROLLERS), or package.module:Class
+    pattern: "^(tracking|observer|integral|oracle|[^:\\s]+:[A-Za-z_][A-Za-z0-9_]*)$"
+    description: >-
+      Compensation controller of `windswarm rollout`: tracking (none), observer, integral,
+      oracle, or the import path package.module:Class of a CompensationController subclass.
     default: tracking
   observer_cutoff_hz:
     type: [number, "null"]

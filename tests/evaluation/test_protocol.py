@@ -1,10 +1,12 @@
 """The frozen protocol on real wind fields: dims, shared episodes, bitwise repeats, errors."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+import yaml
 from conftest import EVALUATION, SWARM, write_profile
 
 from windswarm.evaluation import protocol
@@ -84,7 +86,7 @@ def test_sensitivity_overrides_and_name(eval_profile, checkpoints, tmp_path):
     with xr.open_dataset(out) as ds:
         assert ds.sizes["robot"] == 4 and ds.attrs["k"] == 3 and ds.attrs["n"] == 4
         assert ds.attrs["name"] == "full_n9_test4" and ds.attrs["train_n"] == 9
-        assert set(ds.data_vars) == {"position_error", "reynolds", "field_id"}
+        assert set(ds.data_vars) == {"position_error", "reynolds", "field_id", "start_x", "start_y"}
     assert evaluate([*argv, "--variables", "drag_magnitude", "--out", str(out)]) == 2
 
 
@@ -119,3 +121,135 @@ def test_eval_config_rejects_bad_values():
         protocol.EvalConfig(classical=("tracking", "pid"))
     with pytest.raises(ValueError, match="evaluation.episodes"):
         protocol.EvalConfig(episodes=1)
+
+
+def test_each_field_holds_equally_many_episodes_from_distinct_starts(eval_files, small_wind_dir):
+    with xr.open_dataset(eval_files["tracking", 0]) as ds:
+        fields = ds["field_id"].values
+        start = np.stack([ds["start_x"].values, ds["start_y"].values], axis=1)  # m
+    assert sorted(np.unique(fields, return_counts=True)[1]) == [2, 2]  # 2 fields x 2 starts
+    for f in np.unique(fields):
+        a, b = start[fields == f]
+        assert np.linalg.norm(a - b) > 0.05  # distinct starts in one field, m
+    # a count of episodes that does not split evenly over the fields is refused
+    cfg, swarm, winds = _setup(small_wind_dir)
+    two = load_wind_split(small_wind_dir, "train")  # 2 fields
+    with pytest.raises(ValueError, match="multiple of the 2 fields"):
+        protocol.evaluate(TrackingOnly(), swarm, two, dataclasses.replace(cfg, episodes=3), "t")
+
+
+# ---- controllers of your own: by import path, and a network of your own through a factory
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "code" / "examples" / "custom_controller.py"
+FACTORY = '''
+from pathlib import Path
+
+import torch
+
+from windswarm.swarm.controllers import CompensationController
+
+
+class LinearPolicy(CompensationController):
+    """A network that is not in agents/registry.py: one linear layer on the node state."""
+
+    name, label, learned = "linear_policy", "Linear policy", True
+
+    def __init__(self, layer, train_seed):
+        self.layer, self.train_seed = layer, train_seed
+
+    def __call__(self, obs):
+        return torch.tanh(self.layer(obs.features)) * self.bound
+
+
+def build(checkpoint: Path) -> LinearPolicy:
+    saved = torch.load(checkpoint)
+    layer = torch.nn.Linear(7, 2)
+    layer.load_state_dict(saved["state"])
+    return LinearPolicy(layer, saved["seed"])
+'''
+
+
+def test_a_controller_defined_outside_the_package_is_evaluated_and_labelled(
+    eval_profile, eval_files, tmp_path
+):
+    out = tmp_path / "half.nc"
+    argv = ["--config", eval_profile, "--method", f"{EXAMPLE}:HalfObserver", "--out", str(out)]
+    assert evaluate(argv) == 0
+    with xr.open_dataset(out) as ds, xr.open_dataset(eval_files["tracking", 0]) as tracking:
+        # classical, as its class declares, whatever its name
+        assert ds.attrs["learned"] == 0 and ds.attrs["name"] == "half_observer"
+        assert ds.attrs["label"] == "Half observer (example)"
+        assert ds.attrs["controller"].endswith("custom_controller.py:HalfObserver")
+        np.testing.assert_array_equal(ds["reynolds"], tracking["reynolds"])  # same episodes
+        assert float(ds["position_error"].mean()) < float(tracking["position_error"].mean())
+
+
+def test_a_network_of_your_own_through_a_factory(eval_profile, tmp_path, monkeypatch, capsys):
+    import torch
+
+    (tmp_path / "my_network.py").write_text(FACTORY)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    layer = torch.nn.Linear(7, 2)
+    torch.nn.init.zeros_(layer.weight)
+    torch.nn.init.constant_(layer.bias, 0.1)
+    torch.save({"state": layer.state_dict(), "seed": 4}, tmp_path / "linear.pt")
+    out = tmp_path / "linear.nc"
+    argv = ["--config", eval_profile, "--factory", "my_network:build", "--out", str(out)]
+    assert evaluate([*argv, "--checkpoint", str(tmp_path / "linear.pt")]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["learned"] == 1 and ds.attrs["name"] == "linear_policy"
+        assert int(ds["seed"][0]) == 4 and ds.attrs["checkpoint_sha256"]
+        assert float(ds["compensation_magnitude"].max()) > 0
+    assert evaluate(argv) == 2
+    assert "needs --checkpoint" in capsys.readouterr().err
+    argv[3] = "my_network:LinearPolicy"  # a class is no factory: it needs arguments
+    assert evaluate([*argv, "--checkpoint", str(tmp_path / "linear.pt")]) == 2
+    assert "--factory my_network:LinearPolicy" in capsys.readouterr().err
+
+
+# ---- compact per-episode results: exported, read back, joined by a new method
+
+
+def test_compact_results_give_the_same_estimates_and_join_a_new_method(
+    eval_profile, eval_files, tmp_path, capsys
+):
+    from windswarm.evaluation import results
+    from windswarm.evaluation.commands import export_results
+    from windswarm.evaluation.run import evaluate_controller
+
+    files = [str(p) for p in eval_files.values()]
+    folder = tmp_path / "compact"
+    assert export_results(["--results", *files, "--out-dir", str(folder)]) == 0
+    assert sorted(p.name for p in folder.iterdir()) == sorted(results.COMPACT_FILES)
+    assert export_results(["--results", *files, "--out-dir", str(folder)]) == 2  # kept
+    assert "--overwrite" in capsys.readouterr().err
+
+    full, compact = results.load_results(files), results.load_compact(folder)
+    assert list(compact) == list(full) and compact["full"].sizes["seed"] == 2
+    times = EVALUATION["table_times"]
+    for kwargs in ({"times": times}, {"episode_mean": True}):
+        a, _ = results.summarize(full, "position_error", **kwargs)
+        b, _ = results.summarize(compact, "position_error", **kwargs)
+        for name in full:
+            for field in ("point", "low", "high"):
+                np.testing.assert_array_equal(getattr(a[name], field), getattr(b[name], field))
+
+    # a new method joins the shipped rows without rerunning them
+    from windswarm.swarm import DisturbanceObserver
+
+    class Mine(DisturbanceObserver):
+        name, label = "mine", "Mine"
+
+    mine = results.from_dataset(evaluate_controller(Mine(0.5), eval_profile))
+    table = results.format_rows(results.combine(compact, mine))
+    print(table)
+    assert "| Mine | — |" in table and "| Ours - full model | 2 |" in table
+    with pytest.raises(results.ResultsError, match="mine is in two result sets"):
+        results.combine(compact, mine, mine)
+    other = write_profile(tmp_path / "other.yaml", Path(eval_profile).parent, seed=6)
+    other_cfg = {**yaml.safe_load(Path(other).read_text())}
+    other_cfg["wind_dir"] = yaml.safe_load(Path(eval_profile).read_text())["wind_dir"]
+    Path(other).write_text(yaml.safe_dump(other_cfg))
+    moved = results.from_dataset(evaluate_controller(Mine(0.5), other))
+    with pytest.raises(results.ResultsError, match="evaluated under another protocol"):
+        results.combine(compact, moved)

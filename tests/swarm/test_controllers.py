@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import pytest
 import torch
 from swarm_banks import uniform_bank, varying_bank
 
@@ -90,3 +91,103 @@ def test_compensation_stays_within_the_bound():
     torch.testing.assert_close(
         f[..., 0].double(), torch.full((1, 25), -env.force_bound, dtype=torch.float64)
     )
+
+
+# ---- the registry: built-ins and controllers of your own by import path
+
+PLUGIN = '''
+import torch
+from windswarm.swarm.controllers import CompensationController
+
+
+class Damped(CompensationController):
+    """A controller defined outside the package (halves a constant push)."""
+
+    learned = False
+
+    def __call__(self, obs):
+        return torch.full_like(obs.positions, -0.1)
+
+
+class Trained(CompensationController):
+    name, label, learned = "my_policy", "My policy", True
+
+    def __call__(self, obs):
+        return torch.zeros_like(obs.positions)
+
+
+NOT_A_CONTROLLER = 3
+'''
+
+
+def _schema_names():
+    import re
+
+    import yaml
+
+    from windswarm.config import SCHEMA_DIR
+
+    swarm = yaml.safe_load((SCHEMA_DIR / "swarm.yaml").read_text())
+    pattern = swarm["properties"]["controller"]["pattern"]
+    names = re.match(r"\^\(([a-z_|]+)\|", pattern).group(1).split("|")
+    evaluation = yaml.safe_load((SCHEMA_DIR / "evaluation.yaml").read_text())
+    return names, evaluation["properties"]["classical"]["items"]["enum"]
+
+
+def test_builtins_are_registered_and_the_schema_lists_exactly_them():
+    from windswarm.swarm.controllers import CONTROLLERS
+
+    assert list(CONTROLLERS) == ["tracking", "observer", "integral", "oracle"]
+    swarm_names, classical = _schema_names()
+    # a built-in registered with @register_controller must be added to both schema lists
+    assert swarm_names == list(CONTROLLERS) and classical == list(CONTROLLERS)
+    assert not any(cls.learned for cls in CONTROLLERS.values())
+    assert make_controller(dataclasses.replace(QUIET, controller="observer")).label == (
+        "Disturbance observer"
+    )
+
+
+def test_a_controller_of_your_own_by_file_or_module_path(tmp_path, monkeypatch):
+    from windswarm.config import validate_config
+    from windswarm.swarm.controllers import resolve_controller
+
+    (tmp_path / "my_controllers.py").write_text(PLUGIN)
+    by_file = resolve_controller(f"{tmp_path}/my_controllers.py:Damped")
+    assert by_file.name == "Damped" and by_file.learned is False  # name defaults to the class
+    monkeypatch.syspath_prepend(str(tmp_path))
+    trained = resolve_controller("my_controllers:Trained")
+    assert (trained.name, trained.label, trained.learned) == ("my_policy", "My policy", True)
+
+    # a profile may name it; the controller then runs in the simulator
+    config = validate_config({"swarm": {"controller": "my_controllers:Damped"}})
+    cfg = dataclasses.replace(QUIET, controller=config["swarm"]["controller"])
+    controller = make_controller(cfg)
+    env = SwarmEnv(cfg, uniform_bank(4.0, 3.0), 1, seed=0)
+    obs = env.reset()
+    controller.reset(env)
+    assert float(controller(obs).min()) == pytest.approx(-0.1)
+
+
+def test_bad_controller_specs_are_named(tmp_path, monkeypatch):
+    from windswarm.swarm.controllers import register_controller, resolve_controller
+
+    (tmp_path / "my_controllers.py").write_text(PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    cases = {
+        "pid": "'pid': unknown, choose one of tracking, observer, integral, oracle",
+        "no_such_module:X": "cannot import module 'no_such_module'",
+        "my_controllers:Missing": "my_controllers has no attribute 'Missing'",
+        "my_controllers:NOT_A_CONTROLLER": "is not a CompensationController subclass",
+        f"{tmp_path}/absent.py:X": "absent.py not found",
+    }
+    for spec, message in cases.items():
+        with pytest.raises(ValueError, match=message):
+            resolve_controller(spec, "--method")
+    with pytest.raises(ValueError, match="swarm.controller = 'pid': unknown"):
+        SwarmConfig(controller="pid")
+
+    class Clash(TrackingOnly):
+        name = "observer"
+
+    with pytest.raises(ValueError, match="'observer' is taken"):
+        register_controller(Clash)

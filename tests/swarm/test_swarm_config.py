@@ -38,7 +38,7 @@ def test_bad_value_is_a_clear_error(key, value, message):
 def test_profile_with_bad_value_names_the_key():
     with pytest.raises(ConfigError, match=r"swarm.k: 0 is less than the minimum of 1"):
         validate_config({"swarm": {"k": 0}})
-    with pytest.raises(ConfigError, match=r"swarm.controller: 'pidd' is not one of"):
+    with pytest.raises(ConfigError, match=r"swarm.controller: 'pidd' does not match"):
         validate_config({"swarm": {"controller": "pidd"}})
 
 

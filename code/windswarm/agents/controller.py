@@ -90,6 +90,8 @@ class LearnedController(CompensationController):
         Source of the samples when not deterministic.
     """
 
+    learned = True
+
     def __init__(
         self,
         actor: Actor,
@@ -98,7 +100,8 @@ class LearnedController(CompensationController):
         generator: torch.Generator | None = None,
     ) -> None:
         self.actor, self.io = actor.eval(), AgentIO(model)
-        self.name = model
+        self.name, self.label = model, self.io.spec.label
+        self.state_prev_compensation = self.io.spec.prev_compensation
         self.deterministic, self.generator = deterministic, generator
 
     def reset(self, env: SwarmEnv) -> None:

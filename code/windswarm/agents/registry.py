@@ -55,6 +55,8 @@ class ModelSpec:
         ``"dob"``: the action is added to the disturbance observer's force.
     in_paper : bool
         One of the paper's ablation methods.
+    label : str
+        Row label in tables and figures (not part of the architecture).
     """
 
     name: str
@@ -64,6 +66,7 @@ class ModelSpec:
     prev_compensation: bool = False
     residual: str | None = None
     in_paper: bool = True
+    label: str = ""
 
     @property
     def extra_features(self) -> int:
@@ -74,14 +77,28 @@ class ModelSpec:
 MODELS: dict[str, ModelSpec] = {
     s.name: s
     for s in (
-        ModelSpec("full", "gcnn"),
-        ModelSpec("no_relpos", "gcnn", use_relpos=False),
-        ModelSpec("mlp_base", "mlp"),
-        ModelSpec("mlp_wider", "mlp", hidden=(128, 128)),
-        ModelSpec("mlp_deeper", "mlp", hidden=(64, 64, 64, 64)),
-        ModelSpec("residual_dob", "gcnn", residual="dob", in_paper=False),
-        ModelSpec("full_prevcomp", "gcnn", prev_compensation=True, in_paper=False),
-        ModelSpec("mlp_base_prevcomp", "mlp", prev_compensation=True, in_paper=False),
+        ModelSpec("full", "gcnn", label="Ours - full model"),
+        ModelSpec("no_relpos", "gcnn", use_relpos=False, label="Ours - no rel. position"),
+        ModelSpec("mlp_base", "mlp", label="Base MLP"),
+        ModelSpec("mlp_wider", "mlp", hidden=(128, 128), label="Wider MLP"),
+        ModelSpec("mlp_deeper", "mlp", hidden=(64, 64, 64, 64), label="Deeper MLP"),
+        ModelSpec(
+            "residual_dob", "gcnn", residual="dob", in_paper=False, label="Ours + observer residual"
+        ),
+        ModelSpec(
+            "full_prevcomp",
+            "gcnn",
+            prev_compensation=True,
+            in_paper=False,
+            label="Ours - with prev. compensation",
+        ),
+        ModelSpec(
+            "mlp_base_prevcomp",
+            "mlp",
+            prev_compensation=True,
+            in_paper=False,
+            label="Base MLP - with prev. compensation",
+        ),
     )
 }
 PAPER_MODELS = tuple(name for name, s in MODELS.items() if s.in_paper)
@@ -110,6 +127,7 @@ def architecture(name: str, obs_dim: int, aggregation: str = "sum") -> dict[str,
     """
     spec = get_spec(name)
     arch = dataclasses.asdict(spec)
+    del arch["label"]  # presentation, not architecture: checkpoints stay comparable
     arch["hidden"] = list(spec.hidden)
     arch.update(
         obs_dim=obs_dim + spec.extra_features,

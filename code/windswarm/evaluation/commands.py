@@ -1,12 +1,26 @@
-"""The ``windswarm evaluate`` command (:mod:`windswarm.evaluation.commands`)
-=========================================================================
+"""The ``windswarm evaluate`` and ``export-results`` commands (:mod:`windswarm.evaluation.commands`)
+===============================================================================================
 
-``windswarm evaluate --config config/default.yaml --method full --checkpoint
-checkpoints/full/seed0.pt --out results/eval/full/seed0.nc`` runs the frozen protocol
-(:mod:`windswarm.evaluation.protocol`) on a trained checkpoint; a classical controller
-is named without a checkpoint (``--method observer --out results/eval/observer.nc``).
+``windswarm evaluate`` runs the frozen protocol (:mod:`windswarm.evaluation.protocol`) on
+one method and writes its record (netCDF):
+
+- a built-in classical controller, without a checkpoint: ``--method observer``;
+- a model of :mod:`windswarm.agents.registry` and its checkpoint: ``--method full
+  --checkpoint checkpoints/full/seed0.pt``;
+- a controller of your own, by import path: ``--method mypackage.module:MyController`` or
+  ``--method path/to/file.py:MyController`` (a
+  :class:`~windswarm.swarm.controllers.CompensationController` subclass; its class
+  declares ``name``, ``label`` and ``learned``);
+- a checkpoint of a network of your own, through a factory: ``--factory
+  mypackage.module:build --checkpoint my.pt``, where ``build(checkpoint: Path)`` returns
+  a ``CompensationController``.
+
 ``--n`` and ``--k`` vary the team for the sensitivity experiments, ``--name`` sets the
-name the tables and figures group the file under (default: the method).
+name the tables and figures group the file under (default: the method's name).
+
+``windswarm export-results`` writes the compact per-episode results of evaluation files
+(:func:`windswarm.evaluation.results.write_compact`), e.g. the shipped methods' into
+``runs/default/results/``.
 """
 
 from __future__ import annotations
@@ -17,19 +31,35 @@ import json
 import sys
 from pathlib import Path
 
-from windswarm.config import ConfigError, load_config, section
+from windswarm.cli import command_help
+from windswarm.config import ConfigError, load_config
 
 # simulator settings an evaluation may set differently from the checkpoint's training
 VARIED = ("n", "k", "episode_steps", "controller", "state_prev_compensation")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="windswarm evaluate", description=__doc__.split("\n\n")[1])
+    p = argparse.ArgumentParser(**command_help("evaluate"))
     p.add_argument("--config", required=True, help="profile YAML (evaluation and swarm sections)")
-    p.add_argument("--method", required=True, help="classical controller or model name")
-    p.add_argument("--checkpoint", type=Path, help="checkpoints/<model>/<name>.pt (learned only)")
+    p.add_argument(
+        "--method",
+        help="built-in controller (tracking, observer, integral, oracle), model name (with "
+        "--checkpoint), or package.module:Class / file.py:Class of your own controller",
+    )
+    p.add_argument(
+        "--factory",
+        help="package.module:build, a function build(checkpoint) -> CompensationController "
+        "that loads a network not in agents/registry.py (with --checkpoint)",
+    )
+    p.add_argument("--checkpoint", type=Path, help="the trained model (learned methods only)")
     p.add_argument("--out", required=True, type=Path, help="netCDF file to write")
     p.add_argument("--name", help="name of the result in tables and figures (default: method)")
+    p.add_argument(
+        "--train-seed",
+        type=int,
+        help="training seed of your own learned controller (default: its train_seed "
+        "attribute, else 0)",
+    )
     p.add_argument("--n", type=int, help="robots per team (default: evaluation.n)")
     p.add_argument("--k", type=int, help="neighbours per robot (default: evaluation.k)")
     p.add_argument("--data-dir", type=Path, help="wind dataset (default: the profile's wind_dir)")
@@ -42,6 +72,12 @@ def _parser() -> argparse.ArgumentParser:
         "--allow-swarm-mismatch",
         action="store_true",
         help="evaluate even if the profile's swarm section differs from the checkpoint's",
+    )
+    p.add_argument(
+        "--allow-train-mismatch",
+        action="store_true",
+        help="evaluate even if the profile's train section differs from the checkpoint's "
+        "(keys that change the weights; windswarm.training.checkpoint.train_mismatch)",
     )
     return p
 
@@ -61,69 +97,144 @@ def _swarm_mismatch(trained: dict, evaluated: dict) -> list[str]:
     ]
 
 
+def _checkpoint_method(args, method, profile_swarm, cfg):
+    """A model of the registry from its windswarm checkpoint, checked against the profile."""
+    from windswarm.agents.registry import get_spec
+    from windswarm.evaluation import protocol
+    from windswarm.training import checkpoint as ckpt
+
+    if args.checkpoint is None:
+        raise ValueError(f"model {method!r} needs --checkpoint")
+    controller = ckpt.load_controller(args.checkpoint)
+    if controller.name != method:
+        raise ValueError(f"{args.checkpoint} holds model {controller.name!r}, not {method!r}")
+    sidecar = json.loads(ckpt.sidecar_path(args.checkpoint).read_text())
+    spec = get_spec(method)
+    swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, spec.prev_compensation)
+    trained = sidecar.get("swarm", {})
+    mismatch = _swarm_mismatch(trained, dataclasses.asdict(swarm_cfg))
+    if mismatch and not args.allow_swarm_mismatch:
+        raise ValueError(
+            f"{args.checkpoint} was trained with other simulator settings than the "
+            "profile's (--allow-swarm-mismatch to evaluate anyway):\n  " + "\n  ".join(mismatch)
+        )
+    # a stale checkpoint: trained under another train section than the profile's (the
+    # seed is the checkpoint's own; keys that do not change the weights are left out)
+    from windswarm.config import section
+    from windswarm.training.sac import SACConfig
+
+    profile_train = dataclasses.asdict(section(load_config(args.config), "train", SACConfig))
+    stale = ckpt.train_mismatch(sidecar.get("train", {}), profile_train, frozenset({"seed"}))
+    if stale and not args.allow_train_mismatch:
+        raise ValueError(
+            f"{args.checkpoint} is stale: it was trained with other train settings than the "
+            f"profile {args.config}'s; retrain it (delete it, or windswarm train --fresh, or "
+            "snakemake --forcerun train_agent), or pass --allow-train-mismatch to evaluate "
+            "it anyway:\n  " + "\n  ".join(stale)
+        )
+    if stale:
+        _log("windswarm evaluate: evaluating a stale checkpoint:\n  " + "\n  ".join(stale))
+    train_seed = int(sidecar.get("train", {}).get("seed", 0))
+    attrs = dict(
+        checkpoint=str(args.checkpoint),
+        checkpoint_sha256=ckpt.sha256_file(args.checkpoint),
+        checkpoint_complete=int(bool(sidecar.get("complete", True))),
+        global_step=int(sidecar.get("global_step", -1)),
+        train_n=int(trained.get("n", -1)),
+        train_k=int(trained.get("k", -1)),
+        swarm_mismatch="; ".join(mismatch),
+    )
+    return controller, swarm_cfg, train_seed, attrs
+
+
+def _check_own_name(controller, source: str) -> None:
+    from windswarm.agents.registry import MODELS
+    from windswarm.swarm.controllers import CONTROLLERS
+
+    if controller.name in MODELS or CONTROLLERS.get(controller.name, type(controller)) is not type(
+        controller
+    ):
+        raise ValueError(
+            f"{source}: its name {controller.name!r} is a shipped method's; set the class "
+            "attribute name to another"
+        )
+
+
 def evaluate(argv: list[str]) -> int:
     """Entry point of ``windswarm evaluate``; returns the exit code."""
     args = _parser().parse_args(argv)
-    import torch
-
-    from windswarm.agents.registry import MODELS, get_spec
+    from windswarm.agents.registry import MODELS
     from windswarm.evaluation import protocol
     from windswarm.evaluation.results import time_index
-    from windswarm.swarm.config import SwarmConfig
-    from windswarm.swarm.controllers import make_controller
-    from windswarm.swarm.winds import load_wind_split
+    from windswarm.evaluation.run import evaluate_controller, settings
+    from windswarm.swarm.controllers import (
+        CONTROLLERS,
+        CompensationController,
+        import_object,
+        resolve_controller,
+    )
     from windswarm.training import checkpoint as ckpt
 
     try:
         config = load_config(args.config)
-        cfg = section(config, "evaluation", protocol.EvalConfig)
-        overrides = {"n": args.n, "k": args.k}
-        cfg = dataclasses.replace(cfg, **{k: v for k, v in overrides.items() if v is not None})
-        profile_swarm = section(config, "swarm", SwarmConfig)
+        cfg, profile_swarm = settings(config, args.n, args.k)
     except (ConfigError, ValueError, TypeError) as exc:
         _log(f"windswarm evaluate: {exc}")
         return 2
 
-    method, attrs = args.method, {"profile": str(config.get("profile", ""))}
+    method, attrs, train_seed = args.method, {}, 0
     try:
-        if method in protocol.CLASSICAL:
-            if args.checkpoint is not None:
-                raise ValueError(f"{method} is a classical controller: it takes no --checkpoint")
-            swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg)
-            controller = make_controller(dataclasses.replace(swarm_cfg, controller=method))
-            train_seed = 0
-        elif method in MODELS:
+        if (method is None) == (args.factory is None):
+            raise ValueError("give --method, or --factory with --checkpoint")
+        if args.factory is not None:
             if args.checkpoint is None:
-                raise ValueError(f"model {method!r} needs --checkpoint")
-            controller = ckpt.load_controller(args.checkpoint)
-            if controller.name != method:
+                raise ValueError(f"--factory {args.factory} needs --checkpoint")
+            build = import_object(args.factory, "--factory")
+            try:
+                controller = build(args.checkpoint)
+            except Exception as exc:  # the user's code: report it, naming the factory
                 raise ValueError(
-                    f"{args.checkpoint} holds model {controller.name!r}, not {method!r}"
-                )
-            sidecar = json.loads(ckpt.sidecar_path(args.checkpoint).read_text())
-            spec = get_spec(method)
-            swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, spec.prev_compensation)
-            trained = sidecar.get("swarm", {})
-            mismatch = _swarm_mismatch(trained, dataclasses.asdict(swarm_cfg))
-            if mismatch and not args.allow_swarm_mismatch:
+                    f"--factory {args.factory}({args.checkpoint}) failed: "
+                    f"{type(exc).__name__}: {exc}"
+                ) from exc
+            if not isinstance(controller, CompensationController):
                 raise ValueError(
-                    f"{args.checkpoint} was trained with other simulator settings than the "
-                    "profile's (--allow-swarm-mismatch to evaluate anyway):\n  "
-                    + "\n  ".join(mismatch)
+                    f"--factory {args.factory} returned {type(controller).__name__}, "
+                    "not a CompensationController"
                 )
-            train_seed = int(sidecar.get("train", {}).get("seed", 0))
+            _check_own_name(controller, f"--factory {args.factory}")
+            prev = bool(controller.state_prev_compensation)
+            swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, prev)
+            train_seed = getattr(controller, "train_seed", 0)
             attrs.update(
+                controller=f"factory {args.factory}",
                 checkpoint=str(args.checkpoint),
-                checkpoint_sha256=ckpt.sha256_file(args.checkpoint),
-                checkpoint_complete=int(bool(sidecar.get("complete", True))),
-                global_step=int(sidecar.get("global_step", -1)),
-                train_n=int(trained.get("n", -1)),
-                train_k=int(trained.get("k", -1)),
-                swarm_mismatch="; ".join(mismatch),
+                checkpoint_sha256=ckpt.sha256_file(args.checkpoint) or "",
             )
+        elif method in MODELS:
+            controller, swarm_cfg, train_seed, attrs = _checkpoint_method(
+                args, method, profile_swarm, cfg
+            )
+        elif method in CONTROLLERS or ":" in method:
+            if args.checkpoint is not None:
+                raise ValueError(
+                    f"{method} takes no --checkpoint (a network of your own: --factory)"
+                )
+            cls = resolve_controller(method, "--method")
+            swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, cls.state_prev_compensation)
+            controller = cls.from_config(swarm_cfg)
+            if method not in CONTROLLERS:
+                _check_own_name(controller, method)
+            train_seed = getattr(controller, "train_seed", 0)
+            attrs["controller"] = method
         else:
-            choices = ", ".join((*protocol.CLASSICAL, *MODELS))
-            raise ValueError(f"unknown method {method!r}; choose one of {choices}")
+            choices = ", ".join((*CONTROLLERS, *MODELS))
+            raise ValueError(
+                f"unknown method {method!r}; choose one of {choices}, or an import path "
+                "package.module:Class of your own CompensationController"
+            )
+        if args.train_seed is not None:
+            train_seed = args.train_seed
     except (ValueError, OSError, ckpt.CheckpointError) as exc:
         _log(f"windswarm evaluate: {exc}")
         return 2
@@ -133,19 +244,16 @@ def evaluate(argv: list[str]) -> int:
         choices = ", ".join(protocol.RECORDED)
         _log(f"windswarm evaluate: --variables: position_error and any of {choices}")
         return 2
-    device = cfg.device if cfg.device == "cpu" or torch.cuda.is_available() else "cpu"
-    data_dir = args.data_dir or Path(config["wind_dir"])  # relative to the working dir
-    if cfg.num_threads > 0:
-        torch.set_num_threads(cfg.num_threads)
-    winds = load_wind_split(data_dir, cfg.split, device=device)
-    if hasattr(controller, "actor"):
-        controller.actor.to(device)
-    attrs.update(
-        wind_index_sha256=ckpt.sha256_file(Path(data_dir) / "index.csv") or "",
-        git_commit=ckpt.git_commit(),
-    )
-    ds = protocol.evaluate(
-        controller, swarm_cfg, winds, cfg, method, train_seed, attrs, variables=variables
+    ds = evaluate_controller(
+        controller,
+        config,
+        data_dir=args.data_dir,
+        cfg=cfg,
+        swarm_cfg=swarm_cfg,
+        method=controller.name if method not in MODELS else method,
+        train_seed=int(train_seed),
+        attrs=attrs,
+        variables=variables,
     )
     if args.name:
         ds.attrs["name"] = args.name
@@ -162,4 +270,35 @@ def evaluate(argv: list[str]) -> int:
         f"position error {err.mean():.4f} m over {cfg.episodes} episodes; " + ", ".join(marks)
     )
     print(f"wrote {args.out}")
+    return 0
+
+
+def export_results(argv: list[str]) -> int:
+    """Entry point of ``windswarm export-results``; returns the exit code."""
+    p = argparse.ArgumentParser(**command_help("export-results"))
+    p.add_argument("--results", nargs="+", required=True, type=Path, help="evaluation .nc files")
+    p.add_argument("--out-dir", required=True, type=Path, help="folder, e.g. runs/default/results")
+    p.add_argument(
+        "--times", nargs="+", type=float, help="times to keep, s (default: evaluation.table_times)"
+    )
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace compact results already in --out-dir"
+    )
+    args = p.parse_args(argv)
+    from windswarm.evaluation.results import ResultsError, load_results, write_compact
+
+    if (args.out_dir / "protocol.json").exists() and not args.overwrite:
+        _log(
+            f"windswarm export-results: {args.out_dir} already holds compact results; "
+            "pass --overwrite to replace them"
+        )
+        return 2
+    try:
+        results = load_results(args.results)
+        written = write_compact(results, args.out_dir, args.times)
+    except (ResultsError, OSError, KeyError) as exc:
+        _log(f"windswarm export-results: {exc}")
+        return 2
+    seeds = sum(ds.sizes["seed"] for ds in results.values())
+    print(f"{len(results)} methods ({seeds} evaluations): wrote " + ", ".join(map(str, written)))
     return 0

@@ -3,12 +3,16 @@
 
 Every method, learned or classical, is evaluated on the same episodes:
 
-- the fields of the ``test`` split of ``index.csv`` (``EvalConfig.split``);
-- ``episodes = 20`` episodes; episode ``i`` runs in test field ``i mod F`` (in increasing
-  id order), with its formation placement and sensor noise drawn from the simulator's
-  streams of environment ``i`` under the *episode seed* derived from ``EvalConfig.seed``
-  (:func:`episode_seed`), so every method and every checkpoint meets the same winds,
-  placements and noise;
+- the fields of the ``test`` split of ``index.csv`` (``EvalConfig.split``; ``val`` for
+  the validation fields of :mod:`windswarm.swarm.winds`);
+- ``episodes = S F`` episodes, ``S`` per field (the default profile: 3 in each of the 10
+  test fields); episode ``i`` runs in field ``i mod F`` (in increasing id order), so field
+  ``f`` holds episodes ``f, f + F, ..., f + (S - 1) F``. Each episode's formation placement
+  (corner and heading: a distinct start in its field) and sensor noise come from the
+  simulator's streams of environment ``i`` under the *episode seed* derived from
+  ``EvalConfig.seed`` (:func:`episode_seed`), so every method and every checkpoint meets
+  the same winds, starts and noise. The start of each episode is recorded
+  (``start_x``, ``start_y``: the formation's centre);
 - ``n = 25`` robots, ``k = 12`` neighbours, unless an experiment varies them; the rest of
   the simulator (sensors, gains, time step) is the profile's ``swarm`` section, which
   must be the one the checkpoint was trained with;
@@ -19,9 +23,9 @@ Every method, learned or classical, is evaluated on the same episodes:
 :func:`evaluate` returns, and :func:`write` stores, an :class:`xarray.Dataset` with the
 per-step, per-robot variables of :data:`RECORDED` on dims
 ``(method, seed, episode, robot, time)`` (``seed`` is the training seed; a classical
-controller has the single seed 0), ``reynolds`` on ``(episode, time)`` and ``field_id``
-on ``episode``; the protocol is recorded in the attributes. Row ``time = t dt`` holds the
-state at ``t dt`` and the forces applied over ``[t dt, (t + 1) dt)``.
+controller has the single seed 0), ``reynolds`` on ``(episode, time)``, ``field_id``
+and the start on ``episode``; the protocol is recorded in the attributes. Row
+``time = t dt`` holds the state at ``t dt`` and the forces applied over ``[t dt, (t + 1) dt)``.
 
 .. autosummary::
 
@@ -45,15 +49,17 @@ import numpy as np
 import torch
 import xarray as xr
 
-from windswarm.swarm.config import CONTROLLERS, SwarmConfig
-from windswarm.swarm.controllers import CompensationController
+from windswarm.agents.registry import MODELS
+from windswarm.swarm.config import SwarmConfig
+from windswarm.swarm.controllers import CONTROLLERS, CompensationController
 from windswarm.swarm.env import SwarmEnv
 from windswarm.swarm.rollout import rollout
 from windswarm.wind.sampler import WindBank
 
 PROTOCOL = "windswarm-eval-1"
-CLASSICAL = CONTROLLERS  # tracking, observer, integral, oracle
-CI_UNITS = ("episode", "field")
+CLASSICAL = tuple(CONTROLLERS)  # the built-in classical controllers: tracking, observer, ...
+CI_UNITS = ("field", "episode")
+ESTIMATOR_CHOICES = ("mean", "iqm", "auto")
 EVAL_STREAM = 0x6576616C  # "eval": keeps the evaluation episodes apart from training's
 
 # name in the output: (units, long name); all on (method, seed, episode, robot, time)
@@ -66,19 +72,11 @@ RECORDED: dict[str, tuple[str, str]] = {
     "drag_magnitude": ("N", "true drag force magnitude, ||f_drag||"),
 }
 
+# row labels of the shipped methods, declared by the model specs and controller classes;
+# an evaluation file records its own method's label (attribute ``label``)
 LABELS = {
-    "mlp_base": "Base MLP",
-    "mlp_wider": "Wider MLP",
-    "mlp_deeper": "Deeper MLP",
-    "tracking": "Only trajectory tracking",
-    "no_relpos": "Ours - no rel. position",
-    "full": "Ours - full model",
-    "observer": "Disturbance observer",
-    "integral": "Integral (PID)",
-    "oracle": "Oracle (true drag)",
-    "residual_dob": "Ours + observer residual",
-    "full_prevcomp": "Ours - with prev. compensation",
-    "mlp_base_prevcomp": "Base MLP - with prev. compensation",
+    **{name: spec.label for name, spec in MODELS.items()},
+    **{name: cls.label for name, cls in CONTROLLERS.items()},
 }
 
 
@@ -93,9 +91,9 @@ class EvalConfig:
     num_threads: int = 1
     """Torch intra-op threads during the evaluation, count (fixed for bitwise repeats)."""
     split: str = "test"
-    """Wind split of index.csv the episodes run in."""
-    episodes: int = 20
-    """Evaluation episodes per method, count (episode i in field i mod F of the split)."""
+    """Wind split the episodes run in: test (frozen evaluation), val (design choices) or train."""
+    episodes: int = 30
+    """Evaluation episodes per method, count; a multiple of the split's F fields (i in i mod F)."""
     batch_envs: int = 20
     """Episodes simulated together, count (part of the protocol: fixes the arithmetic)."""
     n: int = 25
@@ -108,10 +106,12 @@ class EvalConfig:
     """Coverage of the confidence intervals, probability."""
     bootstrap_reps: int = 10000
     """Bootstrap replicates per interval, count."""
+    estimator: str = "mean"
+    """Point estimate of every table and figure: mean, iqm, or auto (iqm_min_seeds rule)."""
     iqm_min_seeds: int = 3
-    """Use the IQM (not the mean) when every learned method has this many seeds, count."""
-    ci_unit: str = "episode"
-    """Independent unit of the CIs: episode, or field (episodes averaged per wind field)."""
+    """With estimator auto: the IQM when every learned method has this many seeds, count."""
+    ci_unit: str = "field"
+    """Independent unit of the CIs: field (episodes averaged per wind field) or episode."""
     table_times: tuple[float, ...] = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
     """Columns of the ablation table, s (the last step stands for the episode end)."""
     classical: tuple[str, ...] = ("tracking", "observer", "oracle")
@@ -126,8 +126,12 @@ class EvalConfig:
         self.classical = tuple(self.classical)
         self.k_values = tuple(int(k) for k in self.k_values)
         self.n_values = tuple(int(n) for n in self.n_values)
-        if self.split not in ("train", "test"):
-            raise ValueError(f"evaluation.split = {self.split!r}: choose train or test")
+        if self.split not in ("train", "val", "test"):
+            raise ValueError(f"evaluation.split = {self.split!r}: choose train, val or test")
+        if self.estimator not in ESTIMATOR_CHOICES:
+            raise ValueError(
+                f"evaluation.estimator = {self.estimator!r}: choose {ESTIMATOR_CHOICES}"
+            )
         if self.ci_unit not in CI_UNITS:
             raise ValueError(f"evaluation.ci_unit = {self.ci_unit!r}: choose {CI_UNITS}")
         for name in ("batch_envs", "k", "bootstrap_reps", "iqm_min_seeds"):
@@ -174,6 +178,17 @@ def protocol_swarm(
         episode_steps=cfg.episode_steps or swarm_cfg.episode_steps,
         state_prev_compensation=prev_compensation,
     )
+
+
+START_VARIABLES = (
+    ("start_x", "m", "x of the formation's centre at t = 0"),
+    ("start_y", "m", "y of the formation's centre at t = 0"),
+)
+
+
+def _starts(env: SwarmEnv) -> np.ndarray:
+    """Centre of each environment's formation at its start, m, shape (E, 2)."""
+    return env.targets.start.detach().cpu().double().mean(dim=1).numpy()
 
 
 def _norm(da: xr.DataArray) -> xr.DataArray:
@@ -223,13 +238,20 @@ def evaluate(
     unknown = set(variables) - set(RECORDED)
     if unknown:
         raise ValueError(f"unknown variable(s) {sorted(unknown)}; recorded: {list(RECORDED)}")
+    if cfg.episodes % winds.num_fields:
+        raise ValueError(
+            f"evaluation.episodes = {cfg.episodes}: must be a multiple of the "
+            f"{winds.num_fields} fields of split {cfg.split!r}, so that every field holds "
+            "equally many episodes"
+        )
     seed = episode_seed(cfg.seed)
-    parts = []
+    parts, starts = [], []
     for start in range(0, cfg.episodes, cfg.batch_envs):
         size = min(cfg.batch_envs, cfg.episodes - start)
         env = SwarmEnv(swarm_cfg, winds, size, seed, first_env=start)
         fields = torch.arange(start, start + size) % winds.num_fields
         part = rollout(env, controller, fields=fields)
+        starts.append(_starts(env))
         parts.append(part.assign_coords(episode=np.arange(start, start + size)))
     rec = xr.concat(parts, dim="episode") if len(parts) > 1 else parts[0]
 
@@ -252,6 +274,11 @@ def evaluate(
         units="1", long_name="Reynolds number of the flow, rho mean|w| L / mu"
     )
     data_vars["field_id"] = rec["field_id"]
+    start = np.concatenate(starts)  # (episodes, 2) m
+    for j, (name, units, long_name) in enumerate(START_VARIABLES):
+        data_vars[name] = xr.DataArray(start[:, j], dims="episode").assign_attrs(
+            units=units, long_name=long_name
+        )
     ds = xr.Dataset(data_vars).drop_vars("axis", errors="ignore")
     ds["time"].attrs = {"units": "s", "long_name": "episode time"}
     ds["seed"].attrs = {"long_name": "training seed of the checkpoint (0: classical)"}
@@ -260,7 +287,8 @@ def evaluate(
         "protocol": PROTOCOL,
         "method": method,
         "name": method,
-        "learned": int(method not in CLASSICAL),
+        "learned": int(bool(controller.learned)),  # declared by the controller's class
+        "label": controller.display_label if method == controller.name else method,
         "train_seed": int(train_seed),
         "n": swarm_cfg.n,
         "k": min(swarm_cfg.k, swarm_cfg.n - 1),

@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 
+from windswarm.cli import command_help
 from windswarm.evaluation.results import load_results, summarize
 from windswarm.evaluation.table import BLOCKS, ordered_rows
 from windswarm.plots import _methods, _style
@@ -19,7 +20,7 @@ CURVES = (*BLOCKS[0][2], "observer", "oracle")  # the paper's rows, then the cla
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(**command_help("plot-ablation"))
     parser.add_argument("--results", nargs="+", required=True, help="evaluation .nc files")
     parser.add_argument("--out", required=True, help="figure path (.pdf; a .png is written too)")
     args = parser.parse_args(argv)

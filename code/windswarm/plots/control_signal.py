@@ -7,12 +7,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+from windswarm.cli import command_help
 from windswarm.evaluation.results import load_results, summarize
 from windswarm.plots import _methods, _style
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(**command_help("plot-control-signal"))
     parser.add_argument("--results", nargs="+", required=True, help="evaluation .nc files")
     parser.add_argument("--ours", default="full", help="the learned method (default full)")
     parser.add_argument("--baseline", default="tracking")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from windswarm.cli import command_help
 from windswarm.evaluation.results import load_results, summarize
 from windswarm.plots import _methods, _style
 
@@ -13,7 +14,7 @@ PANELS = (("position_error", "position error (m)"), ("velocity_error", "velocity
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(**command_help("plot-position-velocity-error"))
     parser.add_argument("--results", nargs="+", required=True, help="evaluation .nc files")
     parser.add_argument("--methods", nargs="+", default=["full", "tracking"])
     parser.add_argument("--out", required=True, help="figure path (.pdf; a .png is written too)")

@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from windswarm.cli import command_help
 from windswarm.plots import _style
 from windswarm.wind.dataset import field_path, open_field, read_index
 
@@ -14,7 +15,7 @@ PAPER_RE = [3.9e6, 4.3e6, 4.4e6, 5.6e6, 5.2e6, 5.3e6, 6.6e6]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(**command_help("plot-re-evolution"))
     parser.add_argument("--data-dir", required=True)
     parser.add_argument("--out", required=True)
     args = parser.parse_args(argv)

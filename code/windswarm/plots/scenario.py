@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 import torch
 
+from windswarm.cli import command_help
 from windswarm.config import load_config, section
 from windswarm.plots import _style
 from windswarm.swarm import SwarmConfig, SwarmEnv, TrackingOnly, rollout
@@ -43,7 +44,7 @@ def draw(cfg: SwarmConfig, winds: WindBank, seed: int, arrows: int = 16):
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(**command_help("plot-scenario"))
     parser.add_argument("--wind", required=True, help="a wind_XXX.nc file")
     parser.add_argument("--out", required=True, help="PDF to write")
     parser.add_argument("--config", required=True, help="profile YAML (its swarm section)")

@@ -13,6 +13,7 @@ import csv
 import math
 from pathlib import Path
 
+from windswarm.cli import command_help
 from windswarm.plots import _methods, _style
 
 PANELS = (
@@ -35,7 +36,7 @@ def read_curve(path: str | Path) -> dict[str, list[tuple[int, float]]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(**command_help("plot-training-curves"))
     parser.add_argument("--curves", nargs="+", required=True, help="{model}__seed{seed}.csv")
     parser.add_argument("--out", required=True, help="figures/training_curves.pdf")
     args = parser.parse_args(argv)

@@ -6,12 +6,13 @@ import argparse
 
 import numpy as np
 
+from windswarm.cli import command_help
 from windswarm.plots import _style
 from windswarm.wind.dataset import open_field
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(**command_help("plot-wind-snapshots"))
     parser.add_argument("--wind", required=True, help="a wind_XXX.nc file")
     parser.add_argument("--out", required=True)
     parser.add_argument("--arrows", type=int, default=16, help="arrows per side")

@@ -36,7 +36,7 @@ on the device of the WindBank. ``obs.neighbors``/``obs.rel_pos`` are built on fi
    graph         the kNN graph
    sensors       noise streams and the pressure models
    env           SwarmEnv and Observation
-   controllers   tracking only, disturbance observer, integral (PID), oracle
+   controllers   tracking only, disturbance observer, integral (PID), oracle; the registry
    rollout       run an episode, record it as an xarray Dataset
    winds         the WindBank of a dataset split
    commands      ``windswarm rollout``
@@ -44,12 +44,15 @@ on the device of the WindBank. ``obs.neighbors``/``obs.rel_pos`` are built on fi
 
 from windswarm.swarm.config import NOISE_PRESETS, SwarmConfig
 from windswarm.swarm.controllers import (
+    CONTROLLERS,
     CompensationController,
     DisturbanceObserver,
     IntegralController,
     Oracle,
     TrackingOnly,
     make_controller,
+    register_controller,
+    resolve_controller,
 )
 from windswarm.swarm.env import Observation, SwarmEnv
 from windswarm.swarm.graph import knn
@@ -72,6 +75,9 @@ __all__ = [
     "IntegralController",
     "Oracle",
     "make_controller",
+    "register_controller",
+    "resolve_controller",
+    "CONTROLLERS",
     # records
     "rollout",
 ]

@@ -28,7 +28,6 @@ DRAG_UPDATES = ("step", "substep")
 PRESSURE_MODELS = ("static", "dynamic")
 PREDICTIONS = ("paper", "substep")
 REWARD_NORMS = ("l1", "l2")
-CONTROLLERS = ("tracking", "observer", "integral", "oracle")
 
 # (position m, velocity m/s, pressure Pa) standard deviations of the sensor noise
 NOISE_PRESETS: dict[str, tuple[float, float, float]] = {
@@ -109,7 +108,9 @@ class SwarmConfig:
     force_bound_wind: float = 15.0
     """Wind speed whose drag sets the per-axis compensation bound, m/s."""
     controller: str = "tracking"
-    """Compensation controller: ``tracking`` (none), ``observer``, ``integral``, ``oracle``."""
+    """Compensation controller of ``windswarm rollout``: a registered name (``tracking``
+    (none), ``observer``, ``integral``, ``oracle``) or ``package.module:Class``
+    (:mod:`windswarm.swarm.controllers`)."""
     observer_cutoff_hz: float | None = None
     """Cut-off of the observer's first-order low-pass filter, Hz; None: no filter."""
     integral_gain: float = 1.0
@@ -122,7 +123,10 @@ class SwarmConfig:
         _check_choice("pressure_model", self.pressure_model, PRESSURE_MODELS)
         _check_choice("prediction", self.prediction, PREDICTIONS)
         _check_choice("reward_norm", self.reward_norm, REWARD_NORMS)
-        _check_choice("controller", self.controller, CONTROLLERS)
+        # the registry lives with the controllers, which import this module
+        from windswarm.swarm.controllers import check_controller_spec
+
+        check_controller_spec(self.controller)
         if self.n < 1 or math.isqrt(self.n) ** 2 != self.n:
             raise ValueError(f"swarm.n = {self.n}: must be a perfect square (s x s lattice)")
         for name in ("k", "substeps", "episode_steps"):

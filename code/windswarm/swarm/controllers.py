@@ -1,29 +1,51 @@
-"""Compensation controllers (:mod:`windswarm.swarm.controllers`)
-=============================================================
+"""Compensation controllers and their registry (:mod:`windswarm.swarm.controllers`)
+==============================================================================
 
 A compensation controller maps an :class:`~windswarm.swarm.env.Observation` (features
 and kNN graph) to a force ``f_c`` of shape (E, n, 2) in newtons, within ``±force_bound``
 per axis; the robot applies ``u = u_tt + f_c``. Learned policies implement the same two
 methods. All classical controllers here are per robot and ignore the graph.
 
+A controller is named in a profile (``swarm.controller``) and on the command line
+(``windswarm rollout --controller``, ``windswarm evaluate --method``) either by a
+registered name (the built-ins below, registered with :func:`register_controller`) or by
+an import path ``package.module:Class`` (or ``path/to/file.py:Class``) of any
+:class:`CompensationController` subclass. The class declares what it is: ``name`` (the
+method name in the results; default the class name), ``label`` (its row in tables) and
+``learned`` (True for a trained policy; counted with the learned methods in the
+statistics).
+
 .. autosummary::
 
-   CompensationController   the interface: reset(env), __call__(obs)
+   CompensationController   the interface: reset(env), __call__(obs); name, label, learned
    TrackingOnly             f_c = 0 (the paper's baseline)
    DisturbanceObserver      one-step disturbance observer, optional low-pass (= INDI)
    IntegralController       integral action on the tracking error (PD + this = PID)
    Oracle                   cancels the true drag within the bound (privileged)
+   register_controller      class decorator: make a controller selectable by its name
+   resolve_controller       a registered name or ``module:Class`` -> the class
+   import_object            ``module:attr`` -> the object (controller factories)
    make_controller          the controller named by ``SwarmConfig.controller``
 """
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import math
+import os
+import re
+import sys
+from pathlib import Path
 
 import torch
 
 from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.env import Observation, SwarmEnv
+
+# "package.module:Class" or "path/to/file.py:Class"
+IMPORT_PATH = re.compile(r"^(?P<module>[^:\s]+):(?P<attr>[A-Za-z_][A-Za-z0-9_]*)$")
+NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
 class CompensationController:
@@ -31,9 +53,42 @@ class CompensationController:
 
     ``reset(env)`` is called after ``env.reset()`` at the start of every episode;
     ``controller(obs)`` then returns the compensation force for the next step.
+
+    Attributes
+    ----------
+    name : str
+        Method name in evaluation files and tables (class attribute; default: the class
+        name).
+    label : str
+        Row label in tables and figures (default: ``name``).
+    learned : bool
+        Whether this is a trained policy (the statistics group learned methods by seed);
+        declared by the class, False by default.
+    state_prev_compensation : bool
+        Whether it needs the state with the previous compensation appended.
     """
 
     name = "base"
+    label = ""
+    learned = False
+    state_prev_compensation = False
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        if "name" not in cls.__dict__:
+            cls.name = cls.__name__
+        if "label" not in cls.__dict__:
+            cls.label = ""
+
+    @classmethod
+    def from_config(cls, cfg: SwarmConfig) -> CompensationController:
+        """The controller with its settings from ``cfg`` (default: ``cls()``)."""
+        return cls()
+
+    @property
+    def display_label(self) -> str:
+        """``label``, or ``name`` where the class gives none."""
+        return self.label or self.name
 
     def reset(self, env: SwarmEnv) -> None:
         """Start an episode in ``env`` (read its settings; clear internal state)."""
@@ -44,17 +99,39 @@ class CompensationController:
         raise NotImplementedError
 
 
+def register_controller(cls: type[CompensationController]) -> type[CompensationController]:
+    """Class decorator: make ``cls`` selectable by ``cls.name`` (built-ins and plug-ins).
+
+    A name must be lower case (``[a-z][a-z0-9_]*``) and not taken by another class.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, CompensationController)):
+        raise TypeError(f"{cls!r} is not a CompensationController subclass")
+    if not NAME.match(cls.name):
+        raise ValueError(f"controller name {cls.name!r}: use lower case, digits and _")
+    if CONTROLLERS.get(cls.name, cls) is not cls:
+        raise ValueError(f"controller name {cls.name!r} is taken by {CONTROLLERS[cls.name]}")
+    CONTROLLERS[cls.name] = cls
+    return cls
+
+
+# registered name -> class; the built-ins register below
+CONTROLLERS: dict[str, type[CompensationController]] = {}
+
+
+@register_controller
 class TrackingOnly(CompensationController):
     """No compensation: the trajectory-tracking controller alone."""
 
     name = "tracking"
+    label = "Only trajectory tracking"
 
     def __call__(self, obs: Observation) -> torch.Tensor:
         return torch.zeros_like(obs.positions)
 
 
+@register_controller
 class DisturbanceObserver(CompensationController):
-    """One-step disturbance observer (REFERENCE.md section 6).
+    """One-step disturbance observer.
 
     The disturbance force of the last step is what the measured velocity change does not
     explain, ``f_hat[t] = m (v~[t] - v~[t-1]) / dt - u[t-1]``, and ``u[t-1] = u_tt[t-1] +
@@ -69,9 +146,14 @@ class DisturbanceObserver(CompensationController):
     """
 
     name = "observer"
+    label = "Disturbance observer"
 
     def __init__(self, cutoff_hz: float | None = None) -> None:
         self.cutoff_hz = cutoff_hz
+
+    @classmethod
+    def from_config(cls, cfg: SwarmConfig) -> DisturbanceObserver:
+        return cls(cfg.observer_cutoff_hz)
 
     def reset(self, env: SwarmEnv) -> None:
         super().reset(env)
@@ -93,6 +175,7 @@ class DisturbanceObserver(CompensationController):
         return self.previous
 
 
+@register_controller
 class IntegralController(CompensationController):
     """Integral action on the measured tracking error.
 
@@ -107,9 +190,14 @@ class IntegralController(CompensationController):
     """
 
     name = "integral"
+    label = "Integral (PID)"
 
     def __init__(self, gain: float) -> None:
         self.gain = gain
+
+    @classmethod
+    def from_config(cls, cfg: SwarmConfig) -> IntegralController:
+        return cls(cfg.integral_gain)
 
     def reset(self, env: SwarmEnv) -> None:
         super().reset(env)
@@ -127,6 +215,7 @@ class IntegralController(CompensationController):
         return self.scale * self.integral
 
 
+@register_controller
 class Oracle(CompensationController):
     """Cancels the true drag of the coming step, clipped to the bound (privileged).
 
@@ -136,6 +225,7 @@ class Oracle(CompensationController):
     """
 
     name = "oracle"
+    label = "Oracle (true drag)"
 
     def reset(self, env: SwarmEnv) -> None:
         super().reset(env)
@@ -145,12 +235,89 @@ class Oracle(CompensationController):
         return (-self.env.drag).clamp(-self.bound, self.bound)
 
 
-def make_controller(cfg: SwarmConfig) -> CompensationController:
-    """The classical controller named by ``cfg.controller``, with its settings from ``cfg``."""
-    if cfg.controller == "tracking":
-        return TrackingOnly()
-    if cfg.controller == "observer":
-        return DisturbanceObserver(cfg.observer_cutoff_hz)
-    if cfg.controller == "integral":
-        return IntegralController(cfg.integral_gain)
-    return Oracle()
+def check_controller_spec(spec: str, key: str = "swarm.controller") -> None:
+    """Check that ``spec`` is a registered name or has the form ``module:Class``.
+
+    The import itself waits for :func:`resolve_controller`, so a profile can be checked
+    without importing the code it names.
+    """
+    if spec in CONTROLLERS or (isinstance(spec, str) and IMPORT_PATH.match(spec)):
+        return
+    raise ValueError(
+        f"{key} = {spec!r}: unknown, choose one of {', '.join(CONTROLLERS)} "
+        "or an import path package.module:Class"
+    )
+
+
+def _import_module(module: str, spec: str, key: str):
+    if module.endswith(".py"):
+        path = Path(module)
+        if not path.is_file():
+            raise ValueError(f"{key} = {spec!r}: file {path} not found")
+        name = f"windswarm_plugin_{path.stem}"
+        loader = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(loader)
+        sys.modules[name] = mod
+        loader.loader.exec_module(mod)
+        return mod
+    if os.getcwd() not in sys.path:  # as ``python -m``: modules of the working directory
+        sys.path.append(os.getcwd())
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise ValueError(f"{key} = {spec!r}: cannot import module {module!r} ({exc})") from exc
+
+
+def import_object(spec: str, key: str = "swarm.controller") -> object:
+    """The object named by an import path ``package.module:attr`` or ``file.py:attr``.
+
+    A module is looked up on ``sys.path`` and then in the working directory (as
+    ``python -m`` would); a ``.py`` path is loaded from that file.
+    """
+    match = IMPORT_PATH.match(spec) if isinstance(spec, str) else None
+    if match is None:
+        raise ValueError(f"{key} = {spec!r}: not an import path package.module:attr")
+    mod = _import_module(match["module"], spec, key)
+    if not hasattr(mod, match["attr"]):
+        raise ValueError(f"{key} = {spec!r}: {match['module']} has no attribute {match['attr']!r}")
+    return getattr(mod, match["attr"])
+
+
+def resolve_controller(spec: str, key: str = "swarm.controller") -> type[CompensationController]:
+    """The controller class named by ``spec``: a registered name or ``module:Class``.
+
+    Parameters
+    ----------
+    spec : str
+        ``"observer"``, ``"mypackage.controllers:MyController"`` or
+        ``"path/to/file.py:MyController"``.
+    key : str
+        Where ``spec`` came from, for the error message.
+
+    Raises
+    ------
+    ValueError
+        Naming ``spec`` and what is wrong (unknown name, module not importable, no such
+        attribute, not a :class:`CompensationController` subclass).
+    """
+    check_controller_spec(spec, key)
+    if spec in CONTROLLERS:
+        return CONTROLLERS[spec]
+    cls = import_object(spec, key)
+    if not (isinstance(cls, type) and issubclass(cls, CompensationController)):
+        raise ValueError(f"{key} = {spec!r}: {cls!r} is not a CompensationController subclass")
+    return cls
+
+
+def make_controller(cfg: SwarmConfig, spec: str | None = None) -> CompensationController:
+    """The controller named by ``spec`` (default ``cfg.controller``), built from ``cfg``.
+
+    Parameters
+    ----------
+    cfg : SwarmConfig
+        Simulator settings; the controller's own settings (observer cut-off, integral
+        gain) come from it through the class's :meth:`~CompensationController.from_config`.
+    spec : str, optional
+        A registered name or ``module:Class`` (see :func:`resolve_controller`).
+    """
+    return resolve_controller(spec or cfg.controller).from_config(cfg)

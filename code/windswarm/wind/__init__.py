@@ -19,4 +19,11 @@ def open_field(path_or_id, data_dir=None):
     return _open(path_or_id, data_dir=data_dir)
 
 
-__all__ = ["open_field", "WindField", "WindBank"]
+def split_ids(data_dir, split):
+    """Ids of the fields of ``split`` ("train" or "test") in ``index.csv`` (see :mod:`.dataset`)."""
+    from windswarm.wind.dataset import split_ids as _split_ids
+
+    return _split_ids(data_dir, split)
+
+
+__all__ = ["open_field", "split_ids", "WindField", "WindBank"]
