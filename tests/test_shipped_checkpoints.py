@@ -3,7 +3,10 @@
 Regenerates one test wind field of the default profile with fluidsim (~30 s), checks it
 against the committed ``wind_data/index.csv`` and ``SHA256SUMS``, runs the frozen
 evaluation of the shipped full model on that field's episodes and compares each
-episode's mean position error with ``checkpoints/reference_eval.json``.
+episode's mean position error with ``checkpoints/reference_eval.json`` within the
+tolerance of :mod:`windswarm.evaluation.reference` (the one ``snakemake all`` checks with):
+it accepts a field regenerated on other hardware ("equivalent", not bit-identical) and the
+last bits that the batch size changes, and refuses another checkpoint's numbers.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from windswarm.agents.registry import get_spec
 from windswarm.cli import main as cli
 from windswarm.config import CONFIG_DIR, PROJECT_ROOT, load_config, section
 from windswarm.evaluation.protocol import EvalConfig, episode_seed, protocol_swarm
+from windswarm.evaluation.reference import within
 from windswarm.integrity import check_sums, read_sums
 from windswarm.swarm import SwarmConfig, SwarmEnv, rollout
 from windswarm.training.checkpoint import load_controller
@@ -75,6 +79,20 @@ def test_shipped_full_model_reproduces_its_numbers_on_one_test_field(regenerated
         env = SwarmEnv(swarm, winds, 1, reference["episode_seed"], first_env=episode)
         record = rollout(env, controller, fields=torch.zeros(1, dtype=torch.long))
         error = float(record["position_error"].mean())
-        # batch size changes BLAS blocking in the last bits, nothing more
-        assert error == pytest.approx(expected["position_error_m"], rel=1e-4), episode
+        # batch size changes BLAS blocking in the last bits, regenerated winds a little more
         assert np.isfinite(error)
+        assert within(error, expected["position_error_m"]), (episode, error, expected)
+
+
+def test_the_reference_tolerance_tells_the_shipped_checkpoints_apart():
+    # the tolerance must refuse another model's numbers: every pair of shipped checkpoints
+    # differs beyond it in (nearly) every shared episode
+    names = sorted(REFERENCE)
+    pairs = accepted = 0
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            ea, eb = REFERENCE[a]["episodes"], REFERENCE[b]["episodes"]
+            for e in set(ea) & set(eb):
+                pairs += 1
+                accepted += within(ea[e]["position_error_m"], eb[e]["position_error_m"])
+    assert pairs > 1000 and accepted / pairs < 0.01

@@ -1,0 +1,75 @@
+"""The frozen reference: written only on request, compared within a tolerance, never rewritten."""
+
+import json
+
+import xarray as xr
+
+from windswarm.cli import main as cli
+from windswarm.evaluation import reference
+
+
+def _learned(eval_files):
+    return [str(p) for (name, _), p in eval_files.items() if name in ("full", "mlp_base")]
+
+
+def _scaled(src, dst, factor):
+    """A real evaluation file with every position error scaled by ``factor``, on disk."""
+    with xr.open_dataset(src) as ds:
+        changed = ds.load()
+    changed["position_error"] = changed["position_error"] * factor
+    changed.to_netcdf(dst)
+    return str(dst)
+
+
+def test_reference_is_written_only_with_write_and_checked_within_tolerance(
+    eval_files, checkpoints, tmp_path, capsys
+):
+    folder = checkpoints["full", 0].parents[1]
+    evals = _learned(eval_files)
+    ship = ["ship-checkpoints", "--checkpoint-dir", str(folder), "--results", *evals]
+    assert cli(ship) == 2 and "pass --write" in capsys.readouterr().err
+    assert not (folder / reference.REFERENCE_NAME).exists()
+    assert cli([*ship, "--write"]) == 0
+    written = (folder / reference.REFERENCE_NAME).read_bytes()
+    assert set(json.loads(written)) == {"full/seed0.pt", "full/seed1.pt", "mlp_base/seed0.pt"}
+
+    report = tmp_path / "check.md"
+    check = ["check-reference", "--checkpoint-dir", str(folder), "--report", str(report)]
+    assert cli([*check, "--results", *evals, "--strict"]) == 0
+    assert "reference check OK: 3 checkpoints" in capsys.readouterr().out
+    assert report.read_text().count("| equal |") == 3
+
+    # a deviation of 1e-6 relative (other hardware's size) passes, 1 % does not
+    full0 = str(eval_files["full", 0])
+    small = _scaled(full0, tmp_path / "small.nc", 1 + 1e-6)
+    large = _scaled(full0, tmp_path / "large.nc", 1.01)
+    others = [p for p in evals if p != full0]
+    assert cli([*check, "--results", small, *others, "--strict"]) == 0
+    assert "| full/seed0.pt | within tolerance | largest deviation" in report.read_text()
+    assert cli([*check, "--results", large, *others]) == 0  # warns, the workflow goes on
+    out = capsys.readouterr().out
+    assert "reference check WARNING: 1 of 3 checkpoints differ" in out and "MISMATCH" in out
+    assert "| full/seed0.pt | MISMATCH | episode 0 (field" in report.read_text()
+    assert cli([*check, "--results", large, *others, "--strict"]) == 1
+    # an evaluation missing, and a retrained checkpoint, are named as such
+    assert cli([*check, "--results", *others]) == 0
+    assert "| full/seed0.pt | not evaluated |" in report.read_text()
+    entry = json.loads(written)["full/seed1.pt"]
+    retrained = reference.episode_errors(eval_files["full", 1])
+    retrained["checkpoint_sha256"] = "0" * 64
+    assert reference.compare_entry("full/seed1.pt", retrained, entry).status == (
+        "checkpoint changed"
+    )
+    assert (folder / reference.REFERENCE_NAME).read_bytes() == written  # never rewritten
+
+
+def test_more_episodes_than_the_reference_is_a_protocol_change():
+    episodes = {str(e): {"field_id": e % 2, "position_error_m": 0.1 + e / 100} for e in range(6)}
+    ref = {"checkpoint_sha256": "a", "episode_seed": 1, "episodes": episodes}
+    fewer = {**ref, "episodes": {e: v for e, v in episodes.items() if int(e) < 4}}
+    check = reference.compare_entry("m", ref, fewer)
+    assert check.status == "protocol changed"
+    assert "6 episodes, the reference 4" in check.detail and "equal" in check.detail
+    assert reference.compare_entry("m", {**ref, "episode_seed": 2}, ref).status == (
+        "protocol changed"
+    )
