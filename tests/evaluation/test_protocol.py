@@ -1,6 +1,8 @@
 """The frozen protocol on real wind fields: dims, shared episodes, bitwise repeats, errors."""
 
 import dataclasses
+import runpy
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -211,7 +213,7 @@ def test_a_network_of_your_own_through_a_factory(eval_profile, tmp_path, monkeyp
 
 
 def test_compact_results_give_the_same_estimates_and_join_a_new_method(
-    eval_profile, eval_files, tmp_path, capsys
+    eval_profile, eval_files, tmp_path, capsys, monkeypatch
 ):
     from windswarm.evaluation import results
     from windswarm.evaluation.commands import export_results
@@ -242,7 +244,6 @@ def test_compact_results_give_the_same_estimates_and_join_a_new_method(
 
     mine = results.from_dataset(evaluate_controller(Mine(0.5), eval_profile))
     table = results.format_rows(results.combine(compact, mine))
-    print(table)
     assert "| Mine | — |" in table and "| Ours - full model | 2 |" in table
     with pytest.raises(results.ResultsError, match="mine is in two result sets"):
         results.combine(compact, mine, mine)
@@ -253,3 +254,9 @@ def test_compact_results_give_the_same_estimates_and_join_a_new_method(
     moved = results.from_dataset(evaluate_controller(Mine(0.5), other))
     with pytest.raises(results.ResultsError, match="evaluated under another protocol"):
         results.combine(compact, moved)
+
+    # the example script does the same from the command line
+    monkeypatch.setattr(sys, "argv", [str(EXAMPLE), eval_profile, str(folder)])
+    runpy.run_path(str(EXAMPLE), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "| Half observer (example) | — |" in out and "| Only trajectory tracking | — |" in out
