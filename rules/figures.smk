@@ -133,3 +133,21 @@ rule make_ablation_table:
         f"{RESULTS}/logs/make_ablation_table.log",
     shell:
         "windswarm ablation-table --results {input} --out-dir figures > {log} 2>&1"
+
+
+rule plot_wind_spectra:
+    input:
+        nc=wind_files(TEST_IDS),
+        verified=verified_winds(TEST_IDS),
+    output:
+        report(
+            "figures/wind_spectra.pdf",
+            caption="../report/wind_spectra.rst",
+            category="1 Winds",
+            subcategory="dataset",
+            labels={"result": "energy spectra E(k)", "paper": "-"},
+        ),
+    log:
+        f"{RESULTS}/logs/plot_wind_spectra.log",
+    shell:
+        "windswarm plot-wind-spectra --wind {input.nc} --out {output} > {log} 2>&1"

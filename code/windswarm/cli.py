@@ -25,8 +25,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "verify": ("windswarm.wind.commands:verify", "check files against index and SHA256SUMS"),
     "fetch": ("windswarm.wind.fetch:fetch_command", "download the canonical wind files"),
     "pack": ("windswarm.wind.fetch:pack_command", "wind release archive and its manifest"),
+    "wind-stats": ("windswarm.wind.catalog:statistics_command", "wind statistics for ML"),
     "plot-re-evolution": ("windswarm.plots.re_evolution:main", "figures/re_evolution.pdf"),
     "plot-wind-snapshots": ("windswarm.plots.wind_snapshots:main", "figures/wind_snapshots.pdf"),
+    "plot-wind-spectra": ("windswarm.plots.wind_spectra:main", "figures/wind_spectra.pdf"),
     "plot-scenario": ("windswarm.plots.scenario:main", "figures/scenario.pdf (paper Fig. 1)"),
     "rollout": ("windswarm.swarm.commands:rollout", "run a controller, write an xarray record"),
     "train": ("windswarm.training.commands:train", "train a SAC agent"),
@@ -95,6 +97,12 @@ DETAILS: dict[str, tuple[str, str]] = {
         "times, so the same files give the same archive) and its sha256 manifest.",
         "windswarm pack wind_data --out dist",
     ),
+    "wind-stats": (
+        "Mean, standard deviation, minimum and maximum of u, v, p, vorticity and the speed "
+        "per field, per split and over all fields (float64, every node and frame), as CSV, "
+        "for the normalisation of learned models: use the train row.",
+        "windswarm wind-stats wind_data --out wind_data/statistics.csv",
+    ),
     "plot-re-evolution": (
         "Plot the mean Reynolds number of the flow over time for every field of a wind "
         "folder, train and test fields apart, beside the paper's values.",
@@ -104,6 +112,13 @@ DETAILS: dict[str, tuple[str, str]] = {
         "Plot snapshots of one wind field: vorticity with velocity arrows at a few instants.",
         "windswarm plot-wind-snapshots --wind wind_data/wind_000.nc "
         "--out figures/wind_snapshots.pdf",
+    ),
+    "plot-wind-spectra": (
+        "Plot the kinetic energy spectra E(k) of wind fields at 0, 20, 40 and 60 s (mean over "
+        "the fields and over +-0.5 s; the start and end of a shorter window), with the k^-3 "
+        "slope of the 2-D enstrophy cascade and the slope fitted over shells 4-12.",
+        "windswarm plot-wind-spectra --wind wind_data/wind_000.nc wind_data/wind_001.nc "
+        "--out figures/wind_spectra.pdf",
     ),
     "plot-scenario": (
         "Plot the paper's Fig. 1: 36 robots holding a 6 x 6 formation with trajectory "

@@ -279,13 +279,9 @@ def read_statistics(path: str | Path) -> dict[str, dict[str, str]]:
 
 def statistics_command(argv: list[str]) -> int:
     """``windswarm wind-stats``: per-field and pooled statistics of a wind folder as CSV."""
-    parser = argparse.ArgumentParser(
-        prog="windswarm wind-stats",
-        description="Mean, std, min and max of u, v, p, vorticity and speed per field, per "
-        "split and over all fields (float64, every node and frame), for the normalisation "
-        "of learned models: use the train row.",
-        epilog="example: windswarm wind-stats wind_data --out wind_data/statistics.csv",
-    )
+    from windswarm.cli import command_help
+
+    parser = argparse.ArgumentParser(**command_help("wind-stats"))
     parser.add_argument("data_dir", nargs="?", type=Path, default=Path("wind_data"))
     parser.add_argument("--out", type=Path, help="CSV to write (default DATA_DIR/statistics.csv)")
     args = parser.parse_args(argv)

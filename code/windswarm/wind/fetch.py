@@ -294,14 +294,9 @@ def fetch_command(argv: list[str]) -> int:
     """``windswarm fetch``: download wind files and check them against the committed manifest."""
     import argparse
 
-    parser = argparse.ArgumentParser(
-        prog="windswarm fetch",
-        description="Download the canonical wind files (instead of regenerating them) and "
-        "check each against the committed SHA256SUMS; an interrupted transfer is resumed, a "
-        "file whose checksum differs is refused and named. The canonical release is not "
-        "published yet: give --url (or wind.url in the profile).",
-        epilog="example: windswarm fetch --ids 3 17 --url https://example.org/windswarm-wind-v2",
-    )
+    from windswarm.cli import command_help
+
+    parser = argparse.ArgumentParser(**command_help("fetch"))
     parser.add_argument("--ids", type=int, nargs="+", help="field ids (default: all listed)")
     parser.add_argument("--url", help="base URL of the release folder (default: wind.url)")
     parser.add_argument("--dest", type=Path, help="destination folder (default: wind_dir)")
@@ -336,13 +331,9 @@ def pack_command(argv: list[str]) -> int:
     """``windswarm pack``: the release archive and its manifest, for maintainers."""
     import argparse
 
-    parser = argparse.ArgumentParser(
-        prog="windswarm pack",
-        description="Check every wind file of DATA_DIR against its SHA256SUMS and write the "
-        "release archive (wind files, index.csv, SHA256SUMS, data card; fixed owners and "
-        "times) and its sha256 manifest, for maintainers to publish beside the files.",
-        epilog="example: windswarm pack wind_data --out dist",
-    )
+    from windswarm.cli import command_help
+
+    parser = argparse.ArgumentParser(**command_help("pack"))
     parser.add_argument("data_dir", nargs="?", type=Path, default=Path("wind_data"))
     parser.add_argument("--out", type=Path, default=Path("dist"), help="output folder")
     parser.add_argument("--name", help="archive name (default windswarm-wind-v<release>)")
