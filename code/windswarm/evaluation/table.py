@@ -39,7 +39,7 @@ from windswarm.evaluation import bootstrap, metrics
 from windswarm.evaluation.protocol import LABELS
 from windswarm.evaluation.results import ResultsError, load_results, summarize, time_index
 
-# ---- the paper's Table I (REFERENCE.md section 2): mean position error, m
+# ---- the paper's Table I (Patiño et al., RA-L 2023): mean position error, m
 PAPER_TIMES = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
 PAPER_TABLE = {
     "mlp_base": (0.092, 0.362, 0.338, 0.419, 0.414, 0.418, 0.591),
@@ -343,7 +343,7 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         f"{first.attrs['episodes']} {first.attrs['split']} episodes and the training seeds of "
         "the robot-mean "
         f"position error, n = {first.attrs['n']}, k = {first.attrs['k']}; the paper's values are "
-        "its Table I (REFERENCE.md section 2). '10-60 s avg' averages the six instants "
+        "its Table I (Patiño et al., RA-L 2023). '10-60 s avg' averages the six instants "
         "10, ..., 60 s of each table the same way.",
         "",
         "## Mean position error (m)",
@@ -412,12 +412,12 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         f"- Sensor noise {swarm['noise_position']} m, {swarm['noise_velocity']} m/s, "
         f"{swarm['noise_pressure']} Pa; pressure model `{swarm['pressure_model']}`; "
         f"compensation bound per axis: the drag of a {swarm['force_bound_wind']:g} m/s wind "
-        "(README fidelity table).",
+        "(docs/fidelity.md).",
         "- Our robots start on their targets with the true state recorded, so every method's "
         "error at 0 s is 0; the paper's 0 s values are not, for reasons the paper does not "
         "give.",
         "- Our Re is that of our winds, bounded to 15 m/s as the paper states; the authors' "
-        "fields were not rescaled, hence their larger Re (README, findings).",
+        "fields were not rescaled, hence their larger Re (docs/findings.md).",
         "- The error is averaged over all robots of the team (the authors' ablation script "
         "used the 9 interior robots of the 5 x 5 grid).",
     ]
