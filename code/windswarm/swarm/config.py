@@ -7,7 +7,7 @@ section of a profile (``config/schema/swarm.yaml``); build it from a loaded prof
 with ``windswarm.config.section(config, "swarm", SwarmConfig)``.
 
 Where the paper's text and the code the authors ran disagree, the default follows the
-paper and the other value is one setting away (README fidelity table):
+paper and the other value is one setting away (docs/fidelity.md):
 
 ==========================  ======================  ==========================
 setting                     paper text (default)    code-as-run

@@ -131,7 +131,7 @@ class TrackingOnly(CompensationController):
 
 @register_controller
 class DisturbanceObserver(CompensationController):
-    """One-step disturbance observer.
+    """One-step disturbance observer, a classical baseline the paper did not run.
 
     The disturbance force of the last step is what the measured velocity change does not
     explain, ``f_hat[t] = m (v~[t] - v~[t-1]) / dt - u[t-1]``, and ``u[t-1] = u_tt[t-1] +
