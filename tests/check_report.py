@@ -34,9 +34,9 @@ GROUPS = (
 RESULT_SUFFIXES = (".pdf", ".png", ".svg", ".md", ".csv", ".tex", ".html")
 
 
-def embedded(html: str, name: str) -> object:
-    """The JSON value of ``var <name> = ...;`` in the report."""
-    match = re.search(rf"var {name} = (.*?);\s*</script>", html, re.S)
+def embedded(html: str, name: str, script: str) -> object:
+    """The JSON value of ``var <name> = ...;`` in the report's ``<script id=...>``."""
+    match = re.search(rf'<script id="{script}">\s*var {name} = (.*?);\s*</script>', html, re.S)
     if match is None:
         raise ValueError(f"no 'var {name}' in the report: not a Snakemake HTML report?")
     return json.loads(match.group(1))
@@ -54,8 +54,8 @@ def expected_results(figures: Path) -> dict[str, list[str]]:
 def check(report: Path, figures: Path, description: bool = False) -> list[str]:
     """Problems found in ``report`` against the files in ``figures`` (empty: none)."""
     html = report.read_text(encoding="utf-8")
-    results = embedded(html, "results")
-    categories = embedded(html, "categories")
+    results = embedded(html, "results", "results")
+    categories = embedded(html, "categories", "categories")
     problems = []
     by_name = {entry["name"]: (path, entry) for path, entry in results.items()}
     for stem, files in expected_results(figures).items():
@@ -71,7 +71,7 @@ def check(report: Path, figures: Path, description: bool = False) -> list[str]:
         if not groups or any(g not in GROUPS for g in groups):
             problems.append(f"{name}: in {groups or 'no category'}, not one of {list(GROUPS)}")
     if description:
-        desc = embedded(html, "workflow_desc")
+        desc = embedded(html, "workflow_desc", "workflow-desc")
         if "windswarm" not in str(desc):
             problems.append("no workflow description (report/workflow.rst) at the top")
     print(f"{report}: {len(by_name)} entries in {len(categories)} categories")

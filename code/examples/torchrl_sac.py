@@ -59,6 +59,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--steps", type=int, default=9000, help="team-steps of training, count")
     p.add_argument("--num-envs", type=int, default=4, help="teams stepped together, count")
     p.add_argument("--train-fields", type=int, default=10, help="first train fields used, count")
+    p.add_argument(
+        "--train-ids", type=int, nargs="+", help="train field ids to use instead (index.csv ids)"
+    )
     p.add_argument("--random-steps", type=int, default=900, help="random-action team-steps")
     p.add_argument("--batch-size", type=int, default=256, help="robot-transitions per update")
     p.add_argument("--updates-per-step", type=float, default=0.5, help="SAC updates per step")
@@ -147,9 +150,22 @@ def robot_batch(td: TensorDict, E: int, n: int) -> TensorDict:
     )
 
 
-def first_train_fields(data_dir: str, count: int) -> WindBank:
-    ids = sorted(split_ids(data_dir, "train"))[:count]
-    return WindBank.from_files([field_path(i, data_dir) for i in ids])
+def train_fields(data_dir: str, count: int, config: dict, chosen: list[int] | None) -> WindBank:
+    """The first ``count`` recorded train fields less the profile's validation fields, or the
+    ``chosen`` ones (which must be train fields, and not validation fields)."""
+    ids = sorted(split_ids(data_dir, "train"))
+    val_fields = int(config.get("train", {}).get("val_fields", 0))
+    if val_fields:
+        from windswarm.swarm.winds import validation_ids
+
+        held_out = set(validation_ids(ids, val_fields, config["seed"]))
+        ids = [i for i in ids if i not in held_out]
+    if chosen:
+        wrong = sorted(set(chosen) - set(ids))
+        if wrong:
+            raise SystemExit(f"--train-ids {wrong}: not train fields of {data_dir}/index.csv")
+        ids, count = sorted(chosen), len(chosen)
+    return WindBank.from_files([field_path(i, data_dir) for i in ids[:count]])
 
 
 def summary(ds, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -180,14 +196,12 @@ def main(argv: list[str] | None = None) -> int:
 
     # ---- environment: E teams of the protocol's size, train fields only
     train_cfg = protocol.protocol_swarm(swarm_cfg, eval_cfg)
-    env = SwarmTorchRLEnv(
-        train_cfg, first_train_fields(data_dir, args.train_fields), args.num_envs, args.seed,
-        graph=False, privileged=False,
-    )  # fmt: skip
+    winds = train_fields(data_dir, args.train_fields, config, args.train_ids)
+    env = SwarmTorchRLEnv(train_cfg, winds, args.num_envs, args.seed, graph=False, privileged=False)
     E, n, F, bound = args.num_envs, env.n, env.obs_dim, env.force_bound
     print(
         f"env: {E} teams x {n} robots, state {F}, bound {bound:.3f} N, "
-        f"{env.swarm.winds.num_fields} train fields; {args.steps} team-steps",
+        f"train fields {env.swarm.winds.ids}; {args.steps} team-steps",
         flush=True,
     )
 
