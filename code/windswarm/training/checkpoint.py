@@ -15,14 +15,29 @@ replay buffer ``<name>.resume.replay.pt``) and the final save to ``<name>.pt``, 
 which the resume files are removed: a workflow manager that deletes the declared
 output of a killed job cannot delete the state to resume from.
 
+The resume file holds the replay buffer and the training-curve rows too, so one file is
+the whole state to resume from and the curves survive whatever the checkpoint survives.
+
 Every file is written to a temporary file in the same folder, then ``os.replace``-d,
-so a kill leaves either the old file or the new one.
+so a kill leaves either the old file or the new one. A ``.pt`` is renamed into place
+only after its sidecar (which records the new sha256 and, as ``previous_weights_sha256``,
+the one of the file it replaces), so a kill between the two leaves a pair that still
+checks.
+
+Nothing non-finite is saved and nothing unchecked is loaded: :func:`save_checkpoint`
+refuses NaN or inf in any tensor of the state, naming each, and :func:`load_checkpoint`
+refuses a file whose bytes differ from its sidecar's ``weights_sha256`` or whose tensors
+are non-finite. :func:`train_mismatch` lists the training settings of a sidecar that
+differ from a profile's (:data:`UNTRAINED_KEYS` are left out: they do not change the
+weights).
 
 .. autosummary::
 
-   save_checkpoint    atomic .pt + .json
-   load_checkpoint    load and check the architecture (clear error otherwise)
+   save_checkpoint    atomic .pt + .json, refusing non-finite tensors
+   load_checkpoint    load, check bytes, finiteness and architecture (clear error otherwise)
    load_actor         the deterministic policy of a checkpoint, for evaluation
+   nonfinite_tensors  names of the tensors of a state with NaN or inf
+   train_mismatch     training settings of a sidecar that differ from a profile's
    CheckpointError
 """
 
@@ -97,7 +112,8 @@ def git_commit(root: Path = PROJECT_ROOT) -> str:
         return "unknown"
 
 
-def _atomic_write(path: Path, write) -> None:
+def _write_temp(path: Path, write) -> Path:
+    """Write a temporary file beside ``path`` (fsync-ed) and return its path."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -105,15 +121,68 @@ def _atomic_write(path: Path, write) -> None:
             write(f)
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
+        raise
+    return Path(tmp)
+
+
+def _atomic_write(path: Path, write) -> None:
+    tmp = _write_temp(path, write)
+    try:
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
         raise
 
 
 def save_torch(path: str | Path, obj: Any) -> None:
     """``torch.save`` atomically."""
     _atomic_write(Path(path), lambda f: torch.save(obj, f))
+
+
+# keys of a state whose tensors are not checked for finiteness: the replay buffer's
+# rewards and features are checked as they are added (windswarm.training.sac)
+UNCHECKED = frozenset({"replay"})
+
+
+def nonfinite_tensors(obj: Any, prefix: str = "") -> list[str]:
+    """Dotted names of the floating-point tensors in ``obj`` that hold NaN or inf.
+
+    Parameters
+    ----------
+    obj : dict, list, tuple or Tensor
+        A state (nested dicts of state dicts); keys in :data:`UNCHECKED` are skipped.
+    prefix : str
+        Name of ``obj`` itself.
+
+    Returns
+    -------
+    list of str
+        ``"actor.decoder.4.weight (128 of 128 non-finite)"``, in the state's order.
+    """
+    if isinstance(obj, torch.Tensor):
+        if not (obj.is_floating_point() or obj.is_complex()):
+            return []
+        finite = torch.isfinite(obj)
+        if bool(finite.all()):
+            return []
+        bad = int(finite.numel() - finite.sum())
+        return [f"{prefix or 'tensor'} ({bad} of {obj.numel()} non-finite)"]
+    if isinstance(obj, dict):
+        items = ((k, v) for k, v in obj.items() if not (prefix == "" and k in UNCHECKED))
+    elif isinstance(obj, list | tuple):
+        items = enumerate(obj)
+    else:
+        return []
+    return [
+        bad for k, v in items for bad in nonfinite_tensors(v, f"{prefix}.{k}" if prefix else str(k))
+    ]
+
+
+def _shown(names: list[str], at_most: int = 6) -> str:
+    more = f"\n  ... and {len(names) - at_most} more" if len(names) > at_most else ""
+    return "\n  " + "\n  ".join(names[:at_most]) + more
 
 
 def save_checkpoint(
@@ -125,7 +194,11 @@ def save_checkpoint(
     complete: bool,
     meta: dict[str, Any],
 ) -> str:
-    """Write ``path`` and its JSON sidecar, each atomically.
+    """Write ``path`` and its JSON sidecar, each atomically; refuse non-finite tensors.
+
+    The ``.pt`` goes to a temporary file, the sidecar (with its sha256) is written, then
+    the ``.pt`` is renamed into place: whenever the process dies, the ``.pt`` on disk
+    matches its sidecar's ``weights_sha256`` or ``previous_weights_sha256``.
 
     Parameters
     ----------
@@ -146,8 +219,21 @@ def save_checkpoint(
     -------
     str
         sha256 of the written ``.pt``.
+
+    Raises
+    ------
+    CheckpointError
+        A tensor of ``state`` is NaN or inf (each is named); nothing is written and an
+        earlier file at ``path`` is kept.
     """
     path = Path(path)
+    bad = nonfinite_tensors(state)
+    if bad:
+        raise CheckpointError(
+            f"{path}: not saved: {len(bad)} tensor(s) of the training state at global step "
+            f"{global_step} are NaN or inf (training diverged):{_shown(bad)}"
+            + (f"\n{path} is kept as it was" if path.exists() else "")
+        )
     payload = {
         "format": FORMAT,
         "arch": arch,
@@ -155,19 +241,27 @@ def save_checkpoint(
         "complete": bool(complete),
         "state": state,
     }
-    save_torch(path, payload)
-    digest = sha256_file(path)
-    sidecar = {
-        "checkpoint": path.name,
-        "format": FORMAT,
-        "arch": arch,
-        "global_step": int(global_step),
-        "complete": bool(complete),
-        "weights_sha256": digest,
-        **meta,
-    }
-    text = json.dumps(sidecar, indent=2, sort_keys=True, default=str) + "\n"
-    _atomic_write(sidecar_path(path), lambda f: f.write(text.encode()))
+    tmp = _write_temp(path, lambda f: torch.save(payload, f))
+    try:
+        digest = sha256_file(tmp)
+        sidecar = {
+            "checkpoint": path.name,
+            "format": FORMAT,
+            "arch": arch,
+            "global_step": int(global_step),
+            "complete": bool(complete),
+            "weights_sha256": digest,
+            **meta,
+        }
+        previous = sha256_file(path)
+        if previous is not None:
+            sidecar["previous_weights_sha256"] = previous
+        text = json.dumps(sidecar, indent=2, sort_keys=True, default=str) + "\n"
+        _atomic_write(sidecar_path(path), lambda f: f.write(text.encode()))
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return digest
 
 
@@ -181,8 +275,45 @@ def architecture_diff(found: dict[str, Any], expected: dict[str, Any]) -> list[s
     ]
 
 
+def check_bytes(path: str | Path) -> dict[str, Any]:
+    """Compare the sha256 of ``path`` with its sidecar's ``weights_sha256``.
+
+    Returns
+    -------
+    dict
+        The sidecar.
+
+    Raises
+    ------
+    CheckpointError
+        The sidecar is missing or unreadable, or the bytes differ (a damaged, truncated
+        or edited file), naming both files and digests.
+    """
+    path = Path(path)
+    side = sidecar_path(path)
+    try:
+        sidecar = json.loads(side.read_text())
+        expected = sidecar["weights_sha256"]
+    except FileNotFoundError:
+        raise CheckpointError(
+            f"{path}: its sidecar {side} is missing, so its bytes cannot be checked"
+        ) from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(
+            f"{side}: not a readable sidecar with weights_sha256 ({exc!r})"
+        ) from exc
+    found = sha256_file(path)
+    if found not in (expected, sidecar.get("previous_weights_sha256")):
+        raise CheckpointError(
+            f"{path}: the file is damaged or was changed: its sha256 is {found}, its sidecar "
+            f"{side} records weights_sha256 {expected}; restore it (git checkout, "
+            "checkpoints/SHA256SUMS) or delete it to train it again"
+        )
+    return sidecar
+
+
 def load_checkpoint(path: str | Path, arch: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Load a checkpoint written by :func:`save_checkpoint`.
+    """Load a checkpoint written by :func:`save_checkpoint`, checked.
 
     Parameters
     ----------
@@ -194,11 +325,16 @@ def load_checkpoint(path: str | Path, arch: dict[str, Any] | None = None) -> dic
     Raises
     ------
     CheckpointError
-        Missing file, not a windswarm checkpoint, or another architecture.
+        Missing file; bytes that differ from the sidecar's ``weights_sha256`` (or no
+        sidecar); not a windswarm checkpoint; another architecture; or NaN or inf in a
+        tensor of the state (each named).
     """
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"{path}: checkpoint not found")
+    has_sidecar = sidecar_path(path).is_file()
+    if has_sidecar:  # before unpickling: damaged bytes can load as wrong numbers
+        check_bytes(path)
     try:
         payload = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as exc:  # noqa: BLE001 - any unpickling failure is reported the same way
@@ -211,7 +347,68 @@ def load_checkpoint(path: str | Path, arch: dict[str, Any] | None = None) -> dic
             f"{path}: checkpoint is of model {payload['arch'].get('name')!r}, which does not "
             f"match the requested model {arch.get('name')!r}:\n  {diff}"
         )
+    if not has_sidecar:
+        check_bytes(path)  # raises: the missing sidecar is named
+    bad = nonfinite_tensors(payload.get("state", {}))
+    if bad:
+        raise CheckpointError(
+            f"{path}: {len(bad)} tensor(s) of the checkpoint are NaN or inf; refusing to use "
+            f"it:{_shown(bad)}"
+        )
     return payload
+
+
+# SACConfig keys that do not change the trained weights, left out of train_mismatch:
+# where and how fast it runs (device, threads: the last bits of the arithmetic at most),
+# the curves' cadence and the held-out evaluation (which draws from no training stream),
+# and the resume cadence (a resumed run is byte-identical to an uninterrupted one)
+UNTRAINED_KEYS = frozenset(
+    {
+        "device",
+        "num_threads",
+        "log_every",
+        "checkpoint_every",
+        "eval_every",
+        "eval_envs",
+        "eval_split",
+    }
+)
+# the value a key had in every run whose sidecar predates it
+RECORDED_BEFORE: dict[str, Any] = {"val_fields": 0}
+
+
+def train_mismatch(
+    trained: dict[str, Any], profile: dict[str, Any], ignore: frozenset[str] = frozenset()
+) -> list[str]:
+    """Training settings of a sidecar that differ from a profile's ``train`` section.
+
+    Parameters
+    ----------
+    trained : dict
+        The sidecar's ``train`` (``asdict(SACConfig)`` of the run).
+    profile : dict
+        ``asdict(SACConfig)`` of the profile's ``train`` section.
+    ignore : set of str
+        Further keys to leave out (the evaluation leaves out ``seed``: the workflow
+        trains several).
+
+    Returns
+    -------
+    list of str
+        ``"train.gamma: trained 0.95, profile 0.99"`` for each key that changes the
+        trained weights (all but :data:`UNTRAINED_KEYS`) and differs.
+    """
+    # JSON round trip so that tuples and lists compare equal
+    a, b = json.loads(json.dumps(trained)), json.loads(json.dumps(profile))
+    keys = sorted((set(a) | set(b)) - UNTRAINED_KEYS - set(ignore))
+    missing = object()
+    out = []
+    for k in keys:
+        found, want = a.get(k, RECORDED_BEFORE.get(k, missing)), b.get(k, missing)
+        if found != want:
+            show = lambda v: "(not recorded)" if v is missing else repr(v)  # noqa: E731
+            out.append(f"train.{k}: trained {show(found)}, profile {show(want)}")
+    return out
 
 
 def training_state(nets: dict[str, Any], optimizers: dict[str, Any]) -> dict[str, Any]:

@@ -4,7 +4,7 @@
 .. autosummary::
 
    Progress        rate (transitions/s, updates/s, node-samples/s) and ETA lines
-   CurveWriter     the training-curve CSV, one row per log interval
+   CurveWriter     the training-curve CSV, one row per log interval, rows kept for resuming
    check_finite    stop with an error naming the tensor and the step
 """
 
@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -112,32 +115,58 @@ def _duration(seconds: float) -> str:
 
 
 class CurveWriter:
-    """Append rows to a training-curve CSV; on resume, rows past the saved step are dropped.
+    """The training-curve CSV, one row per log interval, rewritable from saved rows.
+
+    The rows written so far are kept in :attr:`rows`; the trainer saves them in its resume
+    state, so a resumed run rewrites the whole file from them (temporary file + rename)
+    and then appends. The curves therefore survive whatever the resume state survives: a
+    kill, or a workflow manager deleting the CSV of a killed job.
 
     Parameters
     ----------
     path : path
         The CSV, ``results/train/{model}__seed{seed}.csv``.
+    rows : list of dict, optional
+        The rows to start with (the resume state's); None: none, or see ``truncate_after``.
     truncate_after : int
-        Keep only existing rows with ``global_step <= truncate_after`` (0: start afresh).
+        Without ``rows`` (a resume state saved before the rows were kept in it), keep the
+        existing file's rows with ``global_step <= truncate_after`` (0: start afresh).
     """
 
-    def __init__(self, path: str | Path, truncate_after: int = 0) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        truncate_after: int = 0,
+        rows: list[dict[str, Any]] | None = None,
+    ) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        kept: list[dict[str, str]] = []
-        if truncate_after > 0 and self.path.is_file():
-            with self.path.open(newline="") as f:
-                kept = [r for r in csv.DictReader(f) if int(r["global_step"]) <= truncate_after]
-        self._file = self.path.open("w", newline="")
+        if rows is None:
+            rows = []
+            if truncate_after > 0 and self.path.is_file():
+                with self.path.open(newline="") as f:
+                    rows = [r for r in csv.DictReader(f) if int(r["global_step"]) <= truncate_after]
+        self.rows: list[dict[str, Any]] = [dict(r) for r in rows]
+        fd, tmp = tempfile.mkstemp(
+            dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp"
+        )
+        try:
+            with os.fdopen(fd, "w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=COLUMNS, restval="")
+                writer.writeheader()
+                writer.writerows(self.rows)
+            os.replace(tmp, self.path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        self._file = self.path.open("a", newline="")
         self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS, restval="")
-        self._writer.writeheader()
-        self._writer.writerows(kept)
-        self._file.flush()
 
     def write(self, step: int, episodes: int, row: dict[str, float]) -> None:
-        out = {"global_step": step, "episodes": episodes}
+        """Append the row of global step ``step`` (values as ``%.6g``)."""
+        out: dict[str, Any] = {"global_step": step, "episodes": episodes}
         out.update({key: f"{value:.6g}" for key, value in row.items() if key in COLUMNS})
+        self.rows.append(out)
         self._writer.writerow(out)
         self._file.flush()
 
