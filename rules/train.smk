@@ -1,7 +1,10 @@
 # ---- training: SAC agents (windswarm.training), one checkpoint per model and seed
 #
 # A checkpoint that exists (a shipped one) has no inputs: it is never retrained because
-# the winds it was trained on were regenerated later. Delete it to train it again.
+# the winds it was trained on were regenerated later. Delete it to train it again. If the
+# profile's train section has changed since, windswarm evaluate refuses it, naming the
+# keys (docs/faults.md): retrain with snakemake --forcerun train_agent train_sensitivity.
+# A killed job, rerun, resumes from <name>.resume.pt, which holds its curve rows too.
 
 
 rule train_agent:
