@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import torch
 import xarray as xr
@@ -75,3 +76,16 @@ def test_scenario_figure(small_wind_dir, tmp_path):
     cfg = dataclasses.replace(QUIET, n=36)
     fig = scenario.draw(cfg, uniform_bank(2.0, 0.0), seed=0)
     assert len(fig.axes) == 4 and len(fig.axes[0].collections) == 3  # arrows, robots, target
+
+
+def test_rollout_command_runs_a_controller_of_your_own(small_wind_dir, tmp_path, capsys):
+    example = Path(__file__).resolve().parents[2] / "code" / "examples" / "custom_controller.py"
+    out = tmp_path / "half.nc"
+    argv = ["--config", _profile(tmp_path, episode_steps=30), "--data-dir", str(small_wind_dir)]
+    argv += ["--episodes", "2", "--out", str(out)]
+    assert rollout_command([*argv, "--controller", f"{example}:HalfObserver"]) == 0
+    with xr.open_dataset(out, engine="netcdf4") as ds:
+        assert ds.attrs["controller"] == "half_observer"
+        assert float(abs(ds["compensation"]).max()) > 0  # it compensates
+    assert rollout_command([*argv, "--controller", "pidd"]) == 2
+    assert "swarm.controller = 'pidd': unknown" in capsys.readouterr().err
