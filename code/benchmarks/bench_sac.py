@@ -1,21 +1,34 @@
-"""SAC update throughput at n = 25 (``python code/benchmarks/bench_sac.py``).
+"""SAC update throughput at n = 25, old code against new, side by side.
 
-One update = the critic step (target actor + both target critics without gradients, both
-critics forward and backward), the actor step (actor forward and backward through both
-critics, which need input gradients only), the temperature step and the Polyak update of
-the target critics, on a replay batch of team graphs (n = 25, k = 12, F = 7), exactly as
-in :mod:`windswarm.training.sac`. Reports updates/s, node-samples/s (updates x batch x n),
-the FLOP/s reached (matmul FLOPs of forward and backward counted by
-``torch.utils.flop_counter``) and the machine's fp32 peak, estimated as
+    python code/benchmarks/bench_sac.py                 # about 2.5 min
+    python code/benchmarks/bench_sac.py --old-commit 3642243 --threads 2 1 --repeats 3
+
+One update is :meth:`windswarm.training.sac.SACLearner.update`, the function the training
+loop calls, on a replay batch of team graphs (n = 25, k = 12, F = 7) drawn by
+:meth:`ReplayBuffer.sample`: the critic step (target actor and both target critics
+without gradients, both critics forward and backward), the actor step (actor forward and
+backward through both critics, which need input gradients only), the temperature step and
+the Polyak update of the target critics.
+
+The old code is commit ``--old-commit`` (default 3642243, the commit before the speed-up),
+unpacked with ``git archive`` into a folder beside this checkout's temporary files; its
+update is its own ``bench_sac.make_update`` (that commit's copy of its training loop's
+update, without the loop's per-update finiteness checks and ``.item()`` calls, so the old
+figure is if anything flattering). Old and new run in two worker processes that stay up;
+the cases and repeats alternate between them (old, new, old, new, ...) so that both see
+the same load, and the table gives the median over repeats and the ratio new / old.
+
+Reports updates/s, node-samples/s (updates x batch x n), and for the new code the FLOP/s
+reached (matmul FLOPs of forward and backward counted by ``torch.utils.flop_counter``)
+against the machine's nominal fp32 peak,
 
     cores x clock x SIMD lanes (16 with AVX-512, 8 with AVX2) x 2 (FMA) x FMA units (2)
 
-with the clock from ``/proc/cpuinfo`` (BogoMIPS / 2 under a hypervisor, which is the
-TSC rate; turbo clocks are higher, so the peak is a nominal one).
+with the clock from ``/proc/cpuinfo`` (the larger of cpu MHz and BogoMIPS / 2).
 
-OpenMP threads that spin while they wait collapse when the cores are shared (0.8
-instead of 8 updates/s with two busy neighbours here), so ``OMP_WAIT_POLICY=PASSIVE`` is
-set unless the environment sets it; ``windswarm train`` does the same.
+OpenMP threads that spin while they wait collapse when the cores are shared, so
+``OMP_WAIT_POLICY=PASSIVE`` is set unless the environment sets it; ``windswarm train``
+does the same.
 """
 
 from __future__ import annotations
@@ -25,18 +38,17 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # before torch starts OpenMP
 
 import argparse  # noqa: E402
-import copy  # noqa: E402
-import math  # noqa: E402
+import json  # noqa: E402
 import platform  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-import torch  # noqa: E402
-import torch.nn.functional as F  # noqa: E402
-from torch.utils.flop_counter import FlopCounterMode  # noqa: E402
-
-from windswarm.agents.registry import architecture, build_actor, build_critic  # noqa: E402
-from windswarm.training.buffer import ReplayBuffer  # noqa: E402
+REPO = Path(__file__).resolve().parents[2]
+OLD_COMMIT = "3642243"
 
 
 def machine() -> dict[str, object]:
@@ -46,7 +58,6 @@ def machine() -> dict[str, object]:
         with open("/proc/cpuinfo") as f:
             for line in f:
                 key, _, value = line.partition(":")
-                info.setdefault(key.strip(), value.strip())
                 if key.strip() in ("model name", "flags", "bogomips", "cpu MHz"):
                     info[key.strip()] = value.strip()
     except OSError:
@@ -70,19 +81,41 @@ def peak_gflops(m: dict[str, object], threads: int) -> float:
     return threads * m["ghz"] * m["lanes_fp32"] * (2 if m["fma"] else 1) * 2
 
 
+def old_tree(commit: str) -> Path:
+    """``code/`` of ``commit`` unpacked (once) into the temporary folder, via ``git archive``."""
+    root = Path(tempfile.gettempdir()) / f"windswarm_bench_{commit}"
+    if not (root / "code" / "windswarm").is_dir():
+        root.mkdir(parents=True, exist_ok=True)
+        archive = subprocess.run(
+            ["git", "-C", str(REPO), "archive", commit, "code"], check=True, capture_output=True
+        )
+        subprocess.run(["tar", "-x", "-C", str(root)], input=archive.stdout, check=True)
+    return root
+
+
+# ---------------------------------------------------------------- worker (one per code tree)
+
+
 def make_update(model: str, n: int, k: int, batch: int, seed: int = 0):
-    """A closure doing one SAC update on a filled replay buffer, as the training loop does."""
+    """A closure doing one SAC update of the code on ``sys.path`` on a filled buffer."""
+    import torch
+
+    from windswarm.training import sac
+
+    if not hasattr(sac, "SACLearner"):  # the old code: its benchmark's copy of its update
+        import bench_sac as old_bench
+
+        return old_bench.make_update(model, n, k, batch, seed)
+    from windswarm.agents.registry import architecture
+    from windswarm.swarm.rng import make_generator
+    from windswarm.training.buffer import ReplayBuffer
+
     torch.manual_seed(seed)
-    rng = torch.Generator().manual_seed(seed)
+    rng = make_generator(seed, "cpu")
     arch = architecture(model, 7)
-    actor, qf1, qf2 = build_actor(arch), build_critic(arch), build_critic(arch)
-    qf1_target, qf2_target = copy.deepcopy(qf1), copy.deepcopy(qf2)
-    q_optimizer = torch.optim.Adam([*qf1.parameters(), *qf2.parameters()], lr=1e-3)
-    actor_optimizer = torch.optim.Adam(actor.parameters(), lr=1e-3)
-    log_alpha = torch.tensor(math.log(0.1), requires_grad=True)
-    a_optimizer = torch.optim.Adam([log_alpha], lr=1e-3)
-    rb = ReplayBuffer(4 * batch, n, k, 7)
+    learner = sac.SACLearner.build(arch, sac.SACConfig(batch_size=batch), "cpu")
     E = 4 * batch
+    rb = ReplayBuffer(E, n, k, 7)
     nbr = torch.stack([torch.randperm(n, generator=rng)[:k] for _ in range(E * n)]).view(E, n, k)
     rb.add(
         obs=torch.randn(E, n, 7),
@@ -94,70 +127,78 @@ def make_update(model: str, n: int, k: int, batch: int, seed: int = 0):
         next_neighbors=nbr,
         next_rel_sum=torch.randn(E, n, 2),
     )
+    count = [0]
 
     def update() -> None:
-        alpha = log_alpha.exp().item()
-        data = rb.sample(batch, rng)
-        with torch.no_grad():
-            next_a, next_log_pi, _ = actor.get_action(data.next_obs, data.next_graph, rng)
-            min_q = torch.min(
-                qf1_target(data.next_obs, next_a, data.next_graph),
-                qf2_target(data.next_obs, next_a, data.next_graph),
-            )
-            next_q_value = data.rewards + 0.95 * (min_q - alpha * next_log_pi)
-        qf_loss = F.mse_loss(qf1(data.obs, data.actions, data.graph), next_q_value) + F.mse_loss(
-            qf2(data.obs, data.actions, data.graph), next_q_value
-        )
-        q_optimizer.zero_grad()
-        qf_loss.backward()
-        q_optimizer.step()
-        pi, log_pi, _ = actor.get_action(data.obs, data.graph, rng)
-        min_qf_pi = torch.min(qf1(data.obs, pi, data.graph), qf2(data.obs, pi, data.graph))
-        actor_loss = (alpha * log_pi - min_qf_pi).mean()
-        actor_optimizer.zero_grad()
-        actor_loss.backward(inputs=list(actor.parameters()))
-        actor_optimizer.step()
-        alpha_loss = (-log_alpha.exp() * (log_pi.detach() - 2.0)).mean()
-        a_optimizer.zero_grad()
-        alpha_loss.backward()
-        a_optimizer.step()
-        with torch.no_grad():
-            for p, tp in zip(
-                [*qf1.parameters(), *qf2.parameters()],
-                [*qf1_target.parameters(), *qf2_target.parameters()],
-                strict=True,
-            ):
-                tp.lerp_(p, 0.005)
+        count[0] += 1
+        learner.update(rb.sample(batch, rng), rng, count[0], 0)
 
     return update
 
 
-def bench(model: str, n: int, k: int, batch: int, threads: int, seconds: float) -> dict:
-    torch.set_num_threads(threads)
-    update = make_update(model, n, k, batch)
-    for _ in range(3):
+def worker(root: str) -> None:
+    """Answer JSON requests on stdin, one line each, with timings of this tree's update."""
+    sys.path[:0] = [f"{root}/code", f"{root}/code/benchmarks"]
+    import torch
+    from torch.utils.flop_counter import FlopCounterMode
+
+    import windswarm
+
+    updates = {}
+    print(json.dumps({"ready": windswarm.__file__}), flush=True)
+    for line in sys.stdin:
+        req = json.loads(line)
+        torch.set_num_threads(req["threads"])
+        key = (req["model"], req["batch"])
+        if key not in updates:
+            updates[key] = make_update(req["model"], req["n"], req["k"], req["batch"])
+            for _ in range(5):
+                updates[key]()
+        update = updates[key]
+        flops = 0
+        if req.get("flops"):
+            with FlopCounterMode(display=False) as counter:
+                update()
+            flops = counter.get_total_flops()
         update()
-    with FlopCounterMode(display=False) as counter:
-        update()
-    flops = counter.get_total_flops()
-    count, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        update()
-        count += 1
-    elapsed = time.perf_counter() - t0
-    ups = count / elapsed
-    return {
-        "model": model,
-        "batch": batch,
-        "updates_per_s": ups,
-        "node_samples_per_s": ups * batch * n,
-        "gflop_per_update": flops / 1e9,
-        "gflops": ups * flops / 1e9,
-    }
+        count, t0, c0 = 0, time.perf_counter(), time.process_time()
+        while time.perf_counter() - t0 < req["seconds"]:
+            update()
+            count += 1
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        print(
+            json.dumps(
+                {"updates_per_s": count / wall, "cpu_ms": 1e3 * cpu / max(count, 1), "flops": flops}
+            ),
+            flush=True,
+        )
+
+
+class Worker:
+    def __init__(self, root: Path) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, __file__, "--worker", str(root)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "PYTHONPATH": ""},
+        )
+        self.module = json.loads(self.proc.stdout.readline())["ready"]
+
+    def ask(self, **req) -> dict:
+        self.proc.stdin.write(json.dumps(req) + "\n")
+        self.proc.stdin.flush()
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--worker", metavar="ROOT", help=argparse.SUPPRESS)
+    p.add_argument("--old-commit", default=OLD_COMMIT, help="the commit to compare against")
     p.add_argument("--models", nargs="+", default=["full", "mlp_base"])
     p.add_argument("--n", type=int, default=25)
     p.add_argument("--k", type=int, default=12)
@@ -165,38 +206,66 @@ def main(argv: list[str] | None = None) -> int:
         "--batches",
         type=int,
         nargs="+",
-        default=[204, 32],
-        help="team graphs per update (204 = 1024 // sqrt(25), code-as-run)",
+        default=[32, 204],
+        help="team graphs per update (32: the default profile; 204 = 1024 // sqrt(25))",
     )
-    p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--seconds", type=float, default=10.0, help="timed duration per case")
+    p.add_argument("--threads", type=int, nargs="+", default=[2, 1])
+    p.add_argument("--repeats", type=int, default=3, help="old/new alternations per case")
+    p.add_argument("--seconds", type=float, default=1.5, help="timed duration per repeat")
     args = p.parse_args(argv)
+    if args.worker:
+        worker(args.worker)
+        return 0
+
     m = machine()
-    peak = peak_gflops(m, args.threads)
     print(
         f"machine: {m['cpu']}, {m['cores']} cores available, {m['lanes_fp32']} fp32 lanes, "
         f"FMA {m['fma']}, {m['ghz']:.2f} GHz; {platform.python_implementation()} "
-        f"{platform.python_version()}, torch {torch.__version__}, {args.threads} threads, "
-        f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
-        f"load average {os.getloadavg()[0]:.1f}"
+        f"{platform.python_version()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}"
+    )
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    old, new = Worker(old_tree(args.old_commit)), Worker(REPO)
+    print(f"old: commit {args.old_commit} ({old.module}); new: {new.module}")
+    print(
+        f"medians of {args.repeats} alternating repeats of {args.seconds:g} s; "
+        f"n = {args.n}, k = {args.k}"
     )
     print(
-        f"nominal fp32 peak of {args.threads} cores: {peak:.0f} GFLOP/s "
-        "(cores x GHz x lanes x 2 FMA x 2 units)"
+        f"{'model':<9} {'batch':>5} {'thr':>3}  {'old upd/s':>9} {'new upd/s':>9} {'ratio':>6}  "
+        f"{'old cpu-ms':>10} {'new cpu-ms':>10} {'ratio':>6}  {'new node-samples/s':>18} "
+        f"{'GFLOP/s':>7} {'% peak':>6}"
     )
-    print(
-        f"{'model':<11} {'batch':>5} {'updates/s':>9} {'node-samples/s':>14} "
-        f"{'GFLOP/upd':>9} {'GFLOP/s':>8} {'% peak':>6}"
-    )
-    for model in args.models:
-        for batch in args.batches:
-            r = bench(model, args.n, args.k, batch, args.threads, args.seconds)
-            print(
-                f"{model:<11} {batch:>5} {r['updates_per_s']:>9.1f} "
-                f"{r['node_samples_per_s']:>14,.0f} {r['gflop_per_update']:>9.3f} "
-                f"{r['gflops']:>8.1f} {100 * r['gflops'] / peak:>6.1f}"
-            )
-            sys.stdout.flush()
+    try:
+        for threads in args.threads:
+            for model in args.models:
+                for batch in args.batches:
+                    req = dict(model=model, batch=batch, n=args.n, k=args.k, threads=threads)
+                    runs = {"old": [], "new": []}
+                    flops = new.ask(**req, seconds=0.0, flops=True)["flops"]
+                    old.ask(**req, seconds=0.0)  # build and warm up before timing
+                    for _ in range(args.repeats):
+                        for name, w in (("old", old), ("new", new)):
+                            runs[name].append(w.ask(**req, seconds=args.seconds))
+                    o, nw = (
+                        {
+                            key: statistics.median(r[key] for r in runs[name])
+                            for key in ("updates_per_s", "cpu_ms")
+                        }
+                        for name in ("old", "new")
+                    )
+                    gflops = nw["updates_per_s"] * flops / 1e9
+                    ups, ms = (o["updates_per_s"], nw["updates_per_s"]), (o["cpu_ms"], nw["cpu_ms"])
+                    print(
+                        f"{model:<9} {batch:>5} {threads:>3}  {ups[0]:>9.1f} {ups[1]:>9.1f} "
+                        f"{ups[1] / ups[0]:>5.2f}x  {ms[0]:>10.2f} {ms[1]:>10.2f} "
+                        f"{ms[0] / ms[1]:>5.2f}x  {ups[1] * batch * args.n:>18,.0f} "
+                        f"{gflops:>7.1f} {100 * gflops / peak_gflops(m, threads):>6.1f}",
+                        flush=True,
+                    )
+    finally:
+        old.close()
+        new.close()
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 
 

@@ -1,29 +1,40 @@
-"""Benchmark of the swarm simulator: robot-steps per second of ``SwarmEnv.step``.
+"""Swarm simulator throughput, old code against new, side by side.
 
-    python code/benchmarks/bench_swarm.py [--threads 1] [--steps 300]
+    python code/benchmarks/bench_swarm.py                 # about 1 min
+    python code/benchmarks/bench_swarm.py --old-commit 3642243 --threads 1 --repeats 5
 
-For E x n in {1 x 25, 64 x 25, 16 x 100}, runs tracking-only steps in random wind
-fields of the default profile's shape (64^2 grid, frames every 0.1 s, 60.5 s) and prints
-robot-steps/s, once for the step alone and once with the kNN graph built as well (what
-training pays; classical controllers never build it). Target: >= 2e6 robot-steps/s at
-64 x 25 on 2 cores. One intra-op thread by default: these tensors are too small for
-threads to pay off, and on a shared machine a second thread mostly waits.
+For E x n in {1 x 25, 64 x 25, 16 x 100}, runs tracking-only steps (zero compensation,
+the ``code`` sensor noise) in random wind fields of the default profile's shape (64^2
+grid, frames every 0.1 s, 60.5 s) and reports robot-steps per second, once for the step
+alone and once with the kNN graph built as well (what training pays; classical
+controllers never build it).
+
+The old code is commit ``--old-commit`` (default 3642243), unpacked with ``git archive``
+(see ``bench_sac.py``). Old and new run in two worker processes that stay up, and the
+repeats alternate between them (old, new, old, new, ...) so both see the same load; the
+table gives medians over repeats of the wall-clock rate and of the rate per CPU second
+of the worker (on a shared machine the wall-clock rate measures the neighbours too), and
+the ratios new / old. One intra-op thread by default: these tensors are too small for
+threads to pay off.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
+import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 
-import torch
-
-from windswarm.swarm import SwarmConfig, SwarmEnv
-from windswarm.wind import WindBank
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_sac import REPO, old_tree  # noqa: E402
 
 SIZES = ((1, 25), (64, 25), (16, 100))
+OLD_COMMIT = "3642243"
 
 
 def machine() -> str:
@@ -32,51 +43,116 @@ def machine() -> str:
         if line.startswith("model name"):
             cpu = line.split(":", 1)[1].strip()
             break
-    return f"{cpu}, {os.cpu_count()} logical cores, torch {torch.__version__}, " + (
-        f"{torch.get_num_threads()} threads"
-    )
+    return f"{cpu}, {os.cpu_count()} logical cores, Python {platform.python_version()}"
 
 
-def robot_steps_per_s(env: SwarmEnv, steps: int, graph: bool) -> tuple[float, float]:
-    """Robot-steps per wall second and per CPU second of this process."""
-    zeros = torch.zeros(env.num_envs, env.n, 2)
-    env.reset()
-    for _ in range(10):  # warm-up
-        env.step(zeros)
-    wall, cpu = time.perf_counter(), time.process_time()
-    for _ in range(steps):
-        obs, _, done, _ = env.step(zeros)
-        if graph:
-            obs.neighbors  # noqa: B018 - builds the kNN graph
-        if done:
-            env.reset()
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    robot_steps = steps * env.num_envs * env.n
-    return robot_steps / wall, robot_steps / cpu
+def worker(root: str, threads: int) -> None:
+    """Answer JSON requests on stdin with the robot-step rates of this tree's simulator."""
+    sys.path.insert(0, f"{root}/code")
+    import torch
 
+    import windswarm
+    from windswarm.swarm import SwarmConfig, SwarmEnv
+    from windswarm.wind import WindBank
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
-    parser.add_argument("--steps", type=int, default=300, help="timed steps per size")
-    args = parser.parse_args()
-    torch.set_num_threads(args.threads)
-    print(f"machine: {machine()}")
-
+    torch.set_num_threads(threads)
     g = torch.Generator().manual_seed(0)
     winds = WindBank(3 * torch.randn(4, 606, 3, 64, 64, generator=g), 0.0, 0.1, 10.0, 10.0)
-    # per CPU second too: on a shared machine the wall-clock rate measures the neighbours
-    print(f"load average: {os.getloadavg()[0]:.1f}")
-    print(f"{'E x n':>9}  {'step only':>21}  {'step + kNN':>21}   robot-steps/s")
-    print(f"{'':>9}  {'wall':>10} {'cpu':>10}  {'wall':>10} {'cpu':>10}")
-    for num_envs, n in SIZES:
-        env = SwarmEnv(SwarmConfig(n=n).with_noise("code"), winds, num_envs, seed=0)
-        plain = robot_steps_per_s(env, args.steps, graph=False)
-        with_graph = robot_steps_per_s(env, args.steps, graph=True)
-        rates = " ".join(f"{r:>10.3g}" for r in plain) + "  "
-        rates += " ".join(f"{r:>10.3g}" for r in with_graph)
-        print(f"{num_envs:>4} x {n:<3}  {rates}")
+    envs = {}
+    print(json.dumps({"ready": windswarm.__file__, "torch": torch.__version__}), flush=True)
+    for line in sys.stdin:
+        req = json.loads(line)
+        key = (req["num_envs"], req["n"])
+        if key not in envs:
+            cfg = SwarmConfig(n=req["n"]).with_noise("code")
+            envs[key] = SwarmEnv(cfg, winds, req["num_envs"], seed=0)
+        env = envs[key]
+        zeros = torch.zeros(env.num_envs, env.n, 2)
+        env.reset()
+        for _ in range(10):  # warm-up
+            env.step(zeros)
+        wall, cpu = time.perf_counter(), time.process_time()
+        for _ in range(req["steps"]):
+            obs, _, done, _ = env.step(zeros)
+            if req["graph"]:
+                obs.neighbors  # noqa: B018 - builds the kNN graph
+            if done:
+                env.reset()
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        robot_steps = req["steps"] * env.num_envs * env.n
+        print(json.dumps({"wall": robot_steps / wall, "cpu": robot_steps / cpu}), flush=True)
+
+
+class Worker:
+    def __init__(self, root: Path, threads: int) -> None:
+        self.proc = subprocess.Popen(
+            [sys.executable, __file__, "--worker", str(root), "--threads", str(threads)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "PYTHONPATH": ""},
+        )
+        ready = json.loads(self.proc.stdout.readline())
+        self.module, self.torch = ready["ready"], ready["torch"]
+
+    def ask(self, **req) -> dict:
+        self.proc.stdin.write(json.dumps(req) + "\n")
+        self.proc.stdin.flush()
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--worker", metavar="ROOT", help=argparse.SUPPRESS)
+    parser.add_argument("--old-commit", default=OLD_COMMIT, help="the commit to compare against")
+    parser.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
+    parser.add_argument("--steps", type=int, default=200, help="timed steps per repeat")
+    parser.add_argument("--repeats", type=int, default=3, help="old/new alternations per case")
+    args = parser.parse_args(argv)
+    if args.worker:
+        worker(args.worker, args.threads)
+        return 0
+
+    print(f"machine: {machine()}, {args.threads} intra-op thread(s)")
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    old, new = Worker(old_tree(args.old_commit), args.threads), Worker(REPO, args.threads)
+    print(f"old: commit {args.old_commit} ({old.module}); new: {new.module}; torch {new.torch}")
+    print(f"medians of {args.repeats} alternating repeats of {args.steps} steps; M robot-steps/s")
+    print(
+        f"{'E x n':>9} {'graph':>6}  {'old wall':>8} {'new wall':>8} {'ratio':>6}  "
+        f"{'old cpu':>8} {'new cpu':>8} {'ratio':>6}"
+    )
+    try:
+        for num_envs, n in SIZES:
+            for graph in (False, True):
+                req = dict(num_envs=num_envs, n=n, steps=args.steps, graph=graph)
+                runs = {"old": [], "new": []}
+                for _ in range(args.repeats):
+                    for name, w in (("old", old), ("new", new)):
+                        runs[name].append(w.ask(**req))
+                o, nw = (
+                    {
+                        key: statistics.median(r[key] for r in runs[name]) / 1e6
+                        for key in ("wall", "cpu")
+                    }
+                    for name in ("old", "new")
+                )
+                print(
+                    f"{num_envs:>4} x {n:<3} {'kNN' if graph else 'step':>6}  "
+                    f"{o['wall']:>8.3f} {nw['wall']:>8.3f} {nw['wall'] / o['wall']:>5.2f}x  "
+                    f"{o['cpu']:>8.3f} {nw['cpu']:>8.3f} {nw['cpu'] / o['cpu']:>5.2f}x",
+                    flush=True,
+                )
+    finally:
+        old.close()
+        new.close()
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

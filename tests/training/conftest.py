@@ -31,7 +31,8 @@ def synthetic_bank(num_fields=3, nx=16, frames=5, t_end=10.0, amp=3.0, seed=0):
 
 @pytest.fixture(scope="session")
 def winds():
-    banks = {"train": synthetic_bank(seed=0), "test": synthetic_bank(seed=1)}
+    banks = {"train": synthetic_bank(seed=0), "val": synthetic_bank(seed=2)}
+    banks["test"] = synthetic_bank(seed=1)
     return lambda split: banks[split]
 
 

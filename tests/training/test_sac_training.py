@@ -104,14 +104,17 @@ def test_checkpoint_of_another_architecture_fails_with_a_clear_message(
         train(cfg, "full", swarm_cfg, tmp_path / "x.pt", winds, tmp_path / "x.csv")
 
 
-def test_nan_stops_training_with_an_error_saying_where(tmp_path, winds, swarm_cfg, sac_cfg):
+def test_nan_in_a_wind_field_stops_training_naming_the_file_and_the_frame(
+    tmp_path, winds, swarm_cfg, sac_cfg
+):
     good = winds("train")
     data = good.data.clone()
-    data[:, 2:] = float("nan")  # the wind turns NaN from t = 5 s (frame 2) on
-    bad = WindBank(data, good.t0, good.dt, good.lx, good.ly)
+    data[1, 2:, 0] = float("nan")  # field id 12: u turns NaN from frame 2 (t = 5 s) on
+    # a bank built in memory: the file loader (WindBank.from_files) refuses such a file
+    bad = WindBank(data, good.t0, good.dt, good.lx, good.ly, ids=[11, 12, 13])
     splits = {"train": bad, "test": winds("test")}
     cfg = replace(sac_cfg, eval_every=0)
-    with pytest.raises(FloatingPointError, match=r"non-finite .* at global step \d+"):
+    with pytest.raises(FloatingPointError) as err:
         train(
             cfg,
             "full",
@@ -121,6 +124,35 @@ def test_nan_stops_training_with_an_error_saying_where(tmp_path, winds, swarm_cf
             tmp_path / "n.csv",
             log=lambda m: None,
         )
+    message = str(err.value)
+    assert "wind field id 12 (file wind_012.nc), frame 2 (t = 5 s)" in message, message
+    assert re.search(r"non-finite wind: u sampled at t = [\d.]+ s", message), message
+    assert re.search(r"at global step \d+", message) and "reward" not in message, message
+    assert not (tmp_path / "n.pt").exists()
+
+
+def test_nan_in_the_actor_weights_mid_run_names_the_network(
+    tmp_path, winds, swarm_cfg, sac_cfg, monkeypatch
+):
+    from windswarm.training import sac
+
+    update = sac.SACLearner.update
+
+    def update_then_break_the_actor(self, data, rng, updates, step):
+        out = update(self, data, rng, updates, step)
+        if updates == 40:  # a weight of the actor turns NaN, as after a diverged step
+            with torch.no_grad():
+                self.actor.decoder[0].weight[3, 5] = float("nan")
+        return out
+
+    monkeypatch.setattr(sac.SACLearner, "update", update_then_break_the_actor)
+    cfg = replace(sac_cfg, eval_every=0)
+    with pytest.raises(FloatingPointError) as err:
+        train(cfg, "full", swarm_cfg, tmp_path / "a.pt", winds, tmp_path / "a.csv", log=print)
+    message = str(err.value)
+    assert "the network weights are non-finite (actor.decoder.0.weight)" in message, message
+    assert re.search(r"non-finite actions of the actor.* at global step \d+", message), message
+    assert "simulator" not in message and not (tmp_path / "a.pt").exists()
 
 
 def test_network_initialisation_follows_the_seed(tmp_path, winds, swarm_cfg, sac_cfg):

@@ -41,11 +41,14 @@ class Graph(NamedTuple):
         ``sum_{j in N_i} r_ij``, m.
     degree : Tensor, shape (B, n, 1)
         ``|N_i|`` (= k), for mean aggregation.
+    rel_mean : Tensor, shape (B, n, 2), optional
+        ``rel_sum / degree``, m: computed once per graph, not once per layer and pass.
     """
 
     adjacency: Tensor
     rel_sum: Tensor
     degree: Tensor
+    rel_mean: Tensor | None = None
 
 
 def make_graph(
@@ -78,12 +81,13 @@ def make_graph(
         raise ValueError("make_graph: give exactly one of rel_pos and rel_sum")
     B, _, k = neighbors.shape
     adjacency = torch.zeros(B, n, n, dtype=dtype, device=neighbors.device)
-    ones = torch.ones(B, n, k, dtype=dtype, device=neighbors.device)
+    ones = torch.ones(1, 1, 1, dtype=dtype, device=neighbors.device).expand(B, n, k)
     adjacency.scatter_add_(2, neighbors.long(), ones)  # A[b, i, N_i] += 1
     if rel_sum is None:
         rel_sum = rel_pos.sum(dim=2)  # (B, n, 2)
+    rel_sum = rel_sum.to(dtype)
     degree = torch.full((B, n, 1), float(k), dtype=dtype, device=neighbors.device)
-    return Graph(adjacency, rel_sum.to(dtype), degree)
+    return Graph(adjacency, rel_sum, degree, rel_sum / degree)
 
 
 class GraphConv(nn.Module):
@@ -129,11 +133,11 @@ class GraphConv(nn.Module):
     def forward(self, h: Tensor, graph: Graph) -> Tensor:
         """h: (B, n, in_dim) -> (B, n, out_dim)."""
         h_agg = torch.bmm(graph.adjacency, h)  # (B, n, in_dim)  sum_{j in N_i} h_j
-        parts = [h, h_agg]
-        if self.use_relpos:
-            parts.append(graph.rel_sum)  # (B, n, 2)  sum_{j in N_i} r_ij
+        rel = graph.rel_sum  # (B, n, 2)  sum_{j in N_i} r_ij
         if self.aggregation == "mean":
-            parts[1:] = [p / graph.degree for p in parts[1:]]
+            h_agg = h_agg / graph.degree
+            rel = graph.rel_mean if graph.rel_mean is not None else rel / graph.degree
+        parts = (h, h_agg, rel) if self.use_relpos else (h, h_agg)
         return self.linear(torch.cat(parts, dim=-1))  # Theta1 h_i + Theta2 sum_j (h_j || r_ij)
 
 
@@ -171,5 +175,7 @@ class GCNNEncoder(nn.Module):
         """x: (B, n, in_dim) -> (B, n, hidden[-1])."""
         h = x
         for layer in self.layers:
-            h = torch.relu_(layer(h, graph))
+            # out of place: an in-place ReLU on the (view) output of a 3-D linear makes
+            # autograd rebuild it through as_strided copies in the backward pass
+            h = torch.relu(layer(h, graph))
         return h

@@ -52,4 +52,5 @@ class MLPEncoder(nn.Module):
 
     def forward(self, x: Tensor, graph: Graph | None = None) -> Tensor:
         """x: (B, n, in_dim) -> (B, n, hidden[-1]); ``graph`` is not used."""
-        return self.net(x)
+        # on rows (B n, in_dim): a 2-D linear is one addmm, without views for autograd
+        return self.net(x.reshape(-1, x.shape[-1])).view(*x.shape[:-1], self.out_dim)

@@ -33,6 +33,7 @@ from torch import Tensor, nn
 
 from windswarm.agents.gcnn import Graph
 from windswarm.agents.mlp import mlp
+from windswarm.swarm.rng import check_generator
 
 LOG_STD_MAX = 2.0
 LOG_STD_MIN = -5.0
@@ -115,7 +116,9 @@ class Actor(nn.Module):
     def forward(self, obs: Tensor, graph: Graph | None) -> tuple[Tensor, Tensor]:
         """obs: (B, n, F) -> mean, log_std, each (B, n, action_dim); log_std in [-5, 2]."""
         h = self.encoder(self.obs_norm(obs), graph)  # (B, n, c_L)
-        mean, log_std = self.decoder(h).chunk(2, dim=-1)
+        out = self.decoder(h.reshape(-1, h.shape[-1]))  # on rows (B n, c_L): plain addmm
+        # contiguous halves: on strided views the elementwise ops below run 6x slower
+        mean, log_std = (p.contiguous() for p in out.view(*h.shape[:-1], -1).chunk(2, dim=-1))
         log_std = torch.tanh(log_std)
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (log_std + 1)  # From SpinUp
         return mean, log_std
@@ -133,7 +136,13 @@ class Actor(nn.Module):
             ``log pi(action | s)`` per robot, nats.
         mean_action : Tensor, shape (B, n, action_dim)
             The deterministic action ``tanh(mu)`` used at evaluation.
+
+        Raises
+        ------
+        GeneratorDeviceError
+            If ``generator`` is on another device than the networks.
         """
+        check_generator(generator, obs.device, "Actor.get_action exploration noise")
         mean, log_std = self(obs, graph)
         eps = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
         x_t = mean + log_std.exp() * eps  # for reparameterization trick (mean + std * N(0,1))
@@ -169,4 +178,5 @@ class SoftQNetwork(nn.Module):
     def forward(self, obs: Tensor, action: Tensor, graph: Graph | None) -> Tensor:
         """obs: (B, n, F), action: (B, n, action_dim) in [-1, 1] -> Q: (B, n)."""
         x = torch.cat([self.obs_norm(obs), action], dim=-1)  # H^0' = [s_i || a_i]
-        return self.decoder(self.encoder(x, graph)).squeeze(-1)
+        h = self.encoder(x, graph)  # (B, n, c_L)
+        return self.decoder(h.reshape(-1, h.shape[-1])).view(h.shape[:-1])  # (B, n)

@@ -51,7 +51,7 @@ from windswarm.swarm.dynamics import drag_force, euler_held, euler_substep, held
 from windswarm.swarm.formation import Targets, lattice
 from windswarm.swarm.graph import knn
 from windswarm.swarm.sensors import NoiseStream, pressure
-from windswarm.wind.sampler import WindBank
+from windswarm.wind.sampler import VARIABLES, WindBank
 
 EPISODE_STREAM, NOISE_STREAM = 0, 1  # independent random streams of each environment
 
@@ -259,6 +259,13 @@ class SwarmEnv:
                 f"compensation must have shape {tuple(self.position.shape)} (E, n, 2), "
                 f"got {tuple(compensation.shape)}"
             )
+        if not bool(torch.isfinite(compensation).all()):
+            e, i, _ = (int(j) for j in (~torch.isfinite(compensation)).nonzero()[0])
+            raise FloatingPointError(
+                f"SwarmEnv.step: the compensation force has "
+                f"{int((~torch.isfinite(compensation)).sum())} non-finite value(s), first at "
+                f"environment {e}, robot {i}, at step {self._step}: the controller made them"
+            )
         f_c = compensation.detach().to(self.position).clamp(-self.force_bound, self.force_bound)
         u = self._u_tt + f_c  # (E, n, 2) N, held over the step
         if cfg.drag_update == "step":
@@ -345,6 +352,8 @@ class SwarmEnv:
         # measurements and the tracking force computed from them
         cfg = self.cfg
         sample = self.winds.sample(self.field_index, self.time, self.position).to(self.position)
+        if not bool(torch.isfinite(sample).all()):
+            raise self._wind_error(sample)
         self.wind = sample[..., :2]  # (E, n, 2) m/s
         rel_wind = self.wind - self.velocity
         self.drag = drag_force(rel_wind, cfg.drag_factor)  # (E, n, 2) N
@@ -357,6 +366,23 @@ class SwarmEnv:
         self._u_tt = cfg.mass * (
             cfg.kp * self._tracking_error + cfg.kd * (self._v_d - self._measured[..., 2:4]) + a_d
         )  # (E, n, 2) N, eq. u_tt
+
+    def _wind_error(self, sample: torch.Tensor) -> FloatingPointError:
+        # name the wind file and frame behind a non-finite sample (the positions are finite:
+        # the sampler refuses non-finite queries)
+        winds, t = self.winds, self.time
+        env, robot, var = (int(j) for j in (~torch.isfinite(sample)).nonzero()[0])
+        field = int(self.field_index[env])
+        field_id = winds.ids[field]
+        k0 = min(max(int(math.floor((t - winds.t0) / winds.dt)), 0), winds.num_frames - 2)
+        bad = [k for k in (k0, k0 + 1) if not bool(torch.isfinite(winds.data[field, k, var]).all())]
+        frames = " and ".join(f"{k} (t = {winds.t0 + k * winds.dt:g} s)" for k in bad)
+        where = f"frame {frames}" if bad else f"frames {k0} and {k0 + 1}"
+        return FloatingPointError(
+            f"non-finite wind: {VARIABLES[var]} sampled at t = {t:g} s for environment {env}, "
+            f"robot {robot}, comes from wind field id {field_id} (file wind_{field_id:03d}.nc), "
+            f"{where}, which holds NaN or inf; check the file with `windswarm verify`"
+        )
 
     def _observe(self, e: torch.Tensor) -> Observation:
         parts = [e, self._measured[..., 2:5]]  # e || v~ || p~

@@ -17,6 +17,7 @@ import torch
 from torch import Tensor
 
 from windswarm.agents.gcnn import Graph, make_graph
+from windswarm.swarm.rng import check_generator
 
 
 class Batch(NamedTuple):
@@ -76,6 +77,7 @@ class ReplayBuffer:
             key: torch.empty(self.capacity, *shape, dtype=dtype, device=device)
             for key, (shape, dtype) in shapes.items()
         }
+        self.device = torch.device(device)
         self.pos, self.size = 0, 0
 
     def __len__(self) -> int:
@@ -84,16 +86,21 @@ class ReplayBuffer:
     def add(self, **batch: Tensor) -> None:
         """Append E transitions; each keyword of :attr:`FIELDS` has a leading axis E."""
         E = batch["obs"].shape[0]
-        idx = (self.pos + torch.arange(E)) % self.capacity
+        idx = (self.pos + torch.arange(E, device=self.device)) % self.capacity
         for key in self.FIELDS:
             self.data[key][idx] = batch[key].to(self.data[key].dtype)
         self.pos = (self.pos + E) % self.capacity
         self.size = min(self.size + E, self.capacity)
 
-    def sample(self, batch_size: int, generator: torch.Generator) -> Batch:
-        """B transitions drawn uniformly with replacement, graphs rebuilt."""
-        idx = torch.randint(0, self.size, (batch_size,), generator=generator)
-        d = {key: value[idx] for key, value in self.data.items()}
+    def sample(self, batch_size: int, generator: torch.Generator | None) -> Batch:
+        """B transitions drawn uniformly with replacement, graphs rebuilt.
+
+        The indices are drawn on the buffer's device, so ``generator`` must be there too
+        (:func:`windswarm.swarm.rng.make_generator`); :class:`GeneratorDeviceError` otherwise.
+        """
+        check_generator(generator, self.device, "ReplayBuffer.sample indices")
+        idx = torch.randint(0, self.size, (batch_size,), generator=generator, device=self.device)
+        d = {key: value.index_select(0, idx) for key, value in self.data.items()}
         return Batch(
             obs=d["obs"],
             graph=make_graph(d["neighbors"], self.n, rel_sum=d["rel_sum"]),
