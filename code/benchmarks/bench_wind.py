@@ -1,20 +1,31 @@
 """Benchmark of the wind stage: simulation cost, dataset size and sampler throughput.
 
     python code/benchmarks/bench_wind.py [--config config/default.yaml] [--sim-seconds 5]
+        [--only {all,sim,sampler,fetch}] [--fetch-from DIR]
 
 Prints wall seconds per simulated second at the profile's grid, the projected time of
 the whole dataset on 2 cores, its size on disk (measured on ``wind_dir`` when the files
 are there, else projected from one short file) and sampler queries per second.
+``--fetch-from DIR`` (with ``--only fetch``) serves the wind files of DIR (and its
+``SHA256SUMS``) from a local HTTP server on 127.0.0.1, times ``windswarm fetch`` of all of
+them into a temporary folder, a second fetch that finds them in place, and shows the
+refusal of a file corrupted on the server.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
+import io
 import os
 import platform
+import shutil
 import tempfile
+import threading
 import time
 from dataclasses import replace
+from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 
 import numpy as np
@@ -39,14 +50,72 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} logical cores, torch threads {torch.get_num_threads()}"
 
 
+class _Quiet(SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+def bench_fetch(folder: Path) -> None:
+    """Time ``windswarm fetch`` of every wind file of ``folder`` from a local HTTP server."""
+    from windswarm.cli import main as cli
+
+    with tempfile.TemporaryDirectory() as tmp:
+        served = Path(tmp) / "served"
+        shutil.copytree(folder, served, ignore=shutil.ignore_patterns(".*"))
+        handler = functools.partial(_Quiet, directory=str(served))
+        httpd = ThreadingHTTPServer(("127.0.0.1", 0), handler)
+        threading.Thread(target=httpd.serve_forever, daemon=True).start()
+        url = f"http://127.0.0.1:{httpd.server_address[1]}"
+        names = sorted(p.name for p in served.glob("wind_*.nc"))
+        size = sum((served / n).stat().st_size for n in names)
+        dest = Path(tmp) / "dest"
+        dest.mkdir()
+        manifest = str(folder / "SHA256SUMS")
+        args = ["fetch", "--url", url, "--dest", str(dest), "--manifest", manifest]
+        for label in ("fetch", "again (files in place)"):
+            start = time.perf_counter()
+            assert cli(args) == 0
+            seconds = time.perf_counter() - start
+            rate = size / 1e6 / seconds
+            print(f"fetch from {url}, {label}: {len(names)} files, {size / 1e6:.1f} MB in "
+                  f"{seconds:.2f} s ({rate:.1f} MB/s, incl. sha256 checks)")  # fmt: skip
+        victim = served / names[len(names) // 2]
+        data = bytearray(victim.read_bytes())
+        data[len(data) // 2] ^= 0x01
+        victim.write_bytes(bytes(data))
+        (dest / victim.name).unlink()
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            code = cli(args)
+        print(f"one byte flipped in the served {victim.name}: exit {code}")
+        print(err.getvalue().strip())
+        print(f"left in dest: {sorted(p.name for p in dest.glob('*.nc'))}")
+        httpd.shutdown()
+        httpd.server_close()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--config", default="config/default.yaml")
     parser.add_argument("--sim-seconds", type=float, default=5.0)
+    parser.add_argument("--only", choices=["all", "sim", "sampler", "fetch"], default="all")
+    parser.add_argument("--fetch-from", type=Path, help="folder of wind files and SHA256SUMS")
     args = parser.parse_args()
     config = load_config(args.config)
     cfg = section(config, "wind", WindConfig)
-    print(f"machine: {machine()}")
+    print(f"machine: {machine()}; load average {os.getloadavg()[0]:.1f}")
+    if args.only == "fetch":
+        if args.fetch_from is None:
+            parser.error("--only fetch needs --fetch-from DIR")
+        bench_fetch(args.fetch_from)
+        return
+    if args.only in ("all", "sim"):
+        bench_simulation(args, config, cfg)
+    if args.only in ("all", "sampler"):
+        bench_sampler(cfg)
+
+
+def bench_simulation(args, config, cfg) -> None:
 
     short = replace(cfg, spinup=1.0, window=args.sim_seconds - 1.0, margin=0.0, max_speed=1e3)
     result = simulate_field(short, 0)
@@ -69,6 +138,8 @@ def main() -> None:
         size = per_frame * cfg.n_frames * cfg.n_fields
         print(f"dataset on disk: {size / 1e9:.2f} GB, projected from a {short.n_frames}-frame file")
 
+
+def bench_sampler(cfg) -> None:
     rng = np.random.default_rng(0)
     data = rng.standard_normal((cfg.n_frames, 3, cfg.store_grid, cfg.store_grid)).astype("f4")
     field = WindField(data, 0.0, cfg.frame_period, cfg.domain_length, cfg.domain_length)

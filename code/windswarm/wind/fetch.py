@@ -208,9 +208,9 @@ def fetch(
         how = "already there" if had and not downloader.transferred else "fetched"
         if downloader.resumed_from:
             how += f", resumed at byte {downloader.resumed_from}"
-        log.info("%s: %.1f MB %s and verified in %.2f s (%d/%d files, %.1f MB/s, ETA %.0f s)",
-                 name, size / 1e6, how, seconds, number, len(entries),
-                 fetched_bytes / 1e6 / max(elapsed, 1e-9), eta)  # fmt: skip
+        rate = f", {fetched_bytes / 1e6 / max(elapsed, 1e-9):.1f} MB/s" if fetched_bytes else ""
+        log.info("%s: %.1f MB %s and verified in %.2f s (%d/%d files%s, ETA %.0f s)",
+                 name, size / 1e6, how, seconds, number, len(entries), rate, eta)  # fmt: skip
         done.append(target)
     return done
 
