@@ -243,7 +243,13 @@ def test_compact_results_give_the_same_estimates_and_join_a_new_method(
         name, label = "mine", "Mine"
 
     mine = results.from_dataset(evaluate_controller(Mine(0.5), eval_profile))
-    table = results.format_rows(results.combine(compact, mine))
+    joined = results.combine(compact, mine)
+    for kwargs in ({"times": times}, {"episode_mean": True}):
+        alone, _ = results.summarize(mine, "position_error", **kwargs)
+        beside, _ = results.summarize(joined, "position_error", **kwargs)
+        np.testing.assert_array_equal(alone["mine"].point, beside["mine"].point)
+        assert np.all(alone["mine"].point[1:] > 0) if "times" in kwargs else True
+    table = results.format_rows(joined)
     assert "| Mine | — |" in table and "| Ours - full model | 2 |" in table
     with pytest.raises(results.ResultsError, match="mine is in two result sets"):
         results.combine(compact, mine, mine)

@@ -250,12 +250,22 @@ def summarize(
             for name, a in arrays.items()
         }
         time = np.asarray(time.mean())
+    elif times is not None:
+        # each name's own rows: compact results hold only the table times, a record every step
+        arrays = {
+            name: a[:, :, [time_index(results[name]["time"].values, t) for t in times]]
+            for name, a in arrays.items()
+        }
+        time = time[[time_index(time, t) for t in times]]
     else:
-        if times is not None:
-            rows = [time_index(time, t) for t in times]
-        else:
-            rows = list(range(0, len(time), -(-len(time) // max_points)))
-            rows += [len(time) - 1] if rows[-1] != len(time) - 1 else []
+        short = [n for n in names if results[n].sizes["time"] != len(time)]
+        if short:
+            raise ResultsError(
+                f"{short} and {names[0]} hold other time rows (compact results keep only the "
+                "table times): give times"
+            )
+        rows = list(range(0, len(time), -(-len(time) // max_points)))
+        rows += [len(time) - 1] if rows[-1] != len(time) - 1 else []
         arrays = {name: a[:, :, rows] for name, a in arrays.items()}
         time = time[rows]
     if estimator is None:
