@@ -14,8 +14,9 @@ alike), steps with zero compensation:
 
 Winds: random fields of the default profile's shape (64^2, frames every 0.1 s, 60.5 s);
 robots: the paper's n = 25, k = 12. Prints the median over rounds of team-steps/s per
-wall and per CPU second of this process, and each adapter's overhead, the ratio of its
-time per step to that of the ``SwarmEnv`` loop that computes the same quantities.
+wall and per CPU second of this process, and each adapter's overhead: the ratio of its
+time per step to that of the ``SwarmEnv`` loop that computes the same quantities, in wall
+time and in CPU time (the one to read on a loaded machine).
 """
 
 from __future__ import annotations
@@ -133,7 +134,10 @@ def main() -> None:
             f"\nE = {num_envs} team(s) of n = {cfg.n} robots, "
             f"{args.steps} steps x {args.rounds} rounds"
         )
-        print(f"{'variant':<34} {'team-steps/s':>13} {'(CPU s)':>9} {'us/step':>9} {'overhead':>9}")
+        print(
+            f"{'variant':<34} {'team-steps/s':>13} {'per CPU s':>10} {'us/step':>9} "
+            f"{'overhead':>9} {'(CPU)':>7}"
+        )
         median = {
             name: (statistics.median(w for w, _ in t), statistics.median(c for _, c in t))
             for name, t in times.items()
@@ -141,10 +145,11 @@ def main() -> None:
         for name, (_, base) in variants.items():
             wall, cpu = median[name]
             rate, rate_cpu = num_envs * args.steps / wall, num_envs * args.steps / cpu
-            ratio = f"{wall / median[base][0]:.2f}x" if base else "1 (base)"
+            ratio = f"{wall / median[base][0]:.2f}x" if base else "base"
+            ratio_cpu = f"{cpu / median[base][1]:.2f}x" if base else "base"
             print(
-                f"{name:<34} {rate:>13.4g} {rate_cpu:>9.4g} "
-                f"{1e6 * wall / args.steps:>9.1f} {ratio:>9}"
+                f"{name:<34} {rate:>13.4g} {rate_cpu:>10.4g} "
+                f"{1e6 * wall / args.steps:>9.1f} {ratio:>9} {ratio_cpu:>7}"
             )
     print(f"\nload average after: {os.getloadavg()[0]:.2f}")
 

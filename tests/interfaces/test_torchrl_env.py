@@ -139,3 +139,21 @@ def test_windswarm_imports_without_the_rl_libraries():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
+
+
+@pytest.mark.filterwarnings("ignore:Creating .*WeightUpdater:DeprecationWarning")  # torchrl's own
+def test_torchrl_collector_runs_across_episode_ends(train_winds):
+    # TorchRL's own collector resets the teams together when their episodes end
+    from torchrl.collectors import Collector
+    from torchrl.envs.utils import RandomPolicy
+
+    cfg = dataclasses.replace(SMALL_SWARM, episode_steps=5)
+    env = SwarmTorchRLEnv(cfg, train_winds, num_envs=2)
+    collector = Collector(
+        env, RandomPolicy(env.full_action_spec), frames_per_batch=12, total_frames=36
+    )
+    dones = torch.cat([batch["next", "done"][..., 0] for batch in collector], dim=1)
+    collector.shutdown()
+    assert dones.shape == (2, 18)
+    assert dones[0].nonzero().flatten().tolist() == [4, 9, 14]  # every 5th step, both teams
+    assert torch.equal(dones[0], dones[1])
