@@ -23,8 +23,10 @@ swarm:
   episode_steps: 900
 
 train:
-  # 6 episodes of 8 teams (43 200 team-steps) and 9 000 SAC updates per model: about
-  # 4 min per model on one core, so every model of the paper fits in the 2-hour budget
+  # 6 episodes of 8 teams (43 200 team-steps) and 9 002 SAC updates per model (2 per
+  # collection step from the one that completes the 7 200 random transitions on: 4 501
+  # steps): about 4 min per model on one core, so every model fits in the 2-hour budget.
+  # Validation: 5 of the 50 train fields (train.val_fields), never trained on.
   total_timesteps: 43200
   num_envs: 8
   learning_starts: 7200

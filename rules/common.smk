@@ -128,6 +128,8 @@ def all_checkpoints():
     return sorted(set(ablation + sensitivity_checkpoints()))
 
 
+# a checkpoint folder with a reference (the default profile's, committed) is checked against it
+RECORDED_REFERENCE = Path(CKPT, "reference_eval.json").is_file()
 EXPERIMENT_1 = learned_results(["full"]) + classical_results(["tracking"])
 ABLATION = learned_results(PAPER_LEARNED + BEYOND) + classical_results()
 
@@ -139,6 +141,7 @@ def get_final_output():
         *([f"{RESULTS}/wind_index_checked.txt"] if RECORDED_INDEX else []),
         "figures/re_evolution.pdf",
         "figures/wind_snapshots.pdf",
+        "figures/wind_spectra.pdf",
         "figures/scenario.pdf",
         "figures/training_curves.pdf",
         "figures/position_velocity_error.pdf",
@@ -147,5 +150,10 @@ def get_final_output():
         "figures/sensitivity_formation.pdf",
         "figures/ablation.pdf",
         "figures/ablation_table.md",
-        f"{CKPT}/SHA256SUMS",
+        # a committed reference is compared with, never rewritten (rules/evaluate.smk)
+        *(
+            [f"{RESULTS}/reference_check.md"]
+            if RECORDED_REFERENCE
+            else [f"{CKPT}/SHA256SUMS"]
+        ),
     ]

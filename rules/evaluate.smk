@@ -65,7 +65,6 @@ rule check_reference:
     # the tolerance of windswarm.evaluation.reference; warns (report + log line), never
     # rewrites the reference (read by the command, not an input: no rule may rebuild it)
     input:
-        ckpts=all_checkpoints(),
         evals=learned_results(PAPER_LEARNED + BEYOND),
     output:
         report=f"{RESULTS}/reference_check.md",

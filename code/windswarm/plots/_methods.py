@@ -46,18 +46,24 @@ def panel_tag(ax, tag: str) -> None:
 
 
 def statistic_note(estimates: dict[str, Estimate], results: dict, ci: bool = True) -> str:
-    """E.g. ``"IQM, 95 % CI; 20 episodes, 3 seeds"``: the statistic of a figure, for its corner.
+    """E.g. ``"mean, 95 % CI over 10 wind fields x 3 starts; 1-3 seeds"``, for a figure's corner.
 
-    ``results`` is the dict of :func:`windswarm.evaluation.results.load_results`; the seeds
-    counted are those of the learned methods (classical controllers have none).
+    Says the estimator and the CI unit (the wind field, whose episodes are averaged first,
+    or the episode). ``results`` is the dict of
+    :func:`windswarm.evaluation.results.load_results`; the seeds counted are those of the
+    learned methods (classical controllers have none).
     """
     first = next(iter(estimates.values()))
-    stats = next(iter(results.values())).attrs["stats"]
-    units = "fields" if stats["ci_unit"] == "field" else "episodes"
+    data = next(iter(results.values()))
+    stats = data.attrs["stats"]
     text = ESTIMATOR_NAMES[first.estimator]
-    text += f", {100 * stats['confidence']:g} % CI; " if ci else " over "
-    text += f"{first.n_units} {units}"
+    text += f", {100 * stats['confidence']:g} % CI over " if ci else " over "
+    if stats["ci_unit"] == "field":
+        per_field = data.sizes["episode"] // max(1, first.n_units)
+        text += f"{first.n_units} wind fields x {per_field} starts"
+    else:
+        text += f"{first.n_units} episodes"
     seeds = sorted({e.n_seeds for n, e in estimates.items() if results[n].attrs["learned"]})
     if seeds:
-        text += f", {seeds[0]}" + (f"-{seeds[-1]}" if len(seeds) > 1 else "") + " seed(s)"
+        text += f"; {seeds[0]}" + (f"-{seeds[-1]}" if len(seeds) > 1 else "") + " seed(s)"
     return text

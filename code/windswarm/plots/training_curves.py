@@ -3,13 +3,16 @@
 ``windswarm plot-training-curves --curves checkpoints/*/seed*.curves.csv --out
 figures/training_curves.pdf``; each CSV is one run written by :mod:`windswarm.training.sac`
 (``checkpoints/<model>/seed<s>.curves.csv``, or ``{model}__seed{seed}.csv``). One colour
-per model, one line per seed.
+per model, one line per seed. The held-out error panel names the wind split it was
+measured on (``train.eval_split`` in each run's sidecar ``seed<s>.json``: ``val``, the
+validation fields, by default; runs without a sidecar count as unknown).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -35,6 +38,14 @@ def read_curve(path: str | Path) -> dict[str, list[tuple[int, float]]]:
     return series
 
 
+def eval_split(path: Path) -> str:
+    """``train.eval_split`` of the run whose curves are ``path`` (from its sidecar)."""
+    sidecar = path.with_name(path.name.replace(".curves.csv", ".json"))
+    if path.name.endswith(".curves.csv") and sidecar.is_file():
+        return str(json.loads(sidecar.read_text()).get("train", {}).get("eval_split", "test"))
+    return "unknown"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(**command_help("plot-training-curves"))
     parser.add_argument("--curves", nargs="+", required=True, help="{model}__seed{seed}.csv")
@@ -44,8 +55,10 @@ def main(argv: list[str] | None = None) -> int:
     fig, axes = _style.figure(_style.TEXT_WIDTH, 0.5, nrows=2, ncols=2, sharex=True)
     fig.subplots_adjust(wspace=0.3)
     labelled: set[str] = set()
+    splits: set[str] = set()
     for path in sorted(args.curves):
         path = Path(path)
+        splits.add(eval_split(path))
         # checkpoints/<model>/seed<s>.curves.csv (workflow) or <model>__seed<s>.csv
         model = (
             path.parent.name if path.name.endswith(".curves.csv") else path.stem.split("__seed")[0]
@@ -66,7 +79,10 @@ def main(argv: list[str] | None = None) -> int:
                     marker="o" if key == "charts/eval_position_error" else None,
                     ms=2,
                 )
+    names = {"val": "validation", "test": "test", "train": "train", "unknown": "unknown"}
     for ax, (key, title) in zip(axes.flat, PANELS, strict=True):
+        if key == "charts/eval_position_error":
+            title += f"\n{' + '.join(names.get(x, x) for x in sorted(splits))} fields"
         ax.set_ylabel(title)
         if key in ("losses/qf_loss", "losses/alpha"):
             ax.set_yscale("log")
