@@ -43,6 +43,7 @@ import xarray as xr
 
 from windswarm.evaluation import bootstrap
 from windswarm.evaluation.protocol import LABELS, PROTOCOL
+from windswarm.evaluation.reference import RTOL
 
 # attributes that must agree between every file of one table or figure
 SHARED = ("protocol", "split", "episodes", "episode_seed", "field_ids", "dt", "episode_steps")
@@ -520,7 +521,9 @@ def combine(*groups: dict[str, xr.Dataset]) -> dict[str, xr.Dataset]:
                 rows = [time_index(full["time"].values, t) for t in short["time"].values]
                 a = short["reynolds"].transpose("episode", "time").values
                 b = full["reynolds"].transpose("episode", "time").values[:, rows]
-                if not np.allclose(a, b, rtol=1e-6):
+                # the committed results may come from winds regenerated on other hardware:
+                # equivalent, not bit-identical (the tolerance of the shipped reference)
+                if not np.allclose(a, b, rtol=RTOL):
                     raise ResultsError(f"{here}: its episodes saw other winds than {where}")
             out[name] = ds
     return out
