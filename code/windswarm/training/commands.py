@@ -5,7 +5,11 @@
 checkpoints/full/seed0.pt`` trains one model with the ``train`` and ``swarm`` sections
 of a profile on the training winds of ``<wind_dir>/index.csv``, writes the checkpoint,
 its JSON sidecar and the training curve ``<results_dir>/train/{model}__seed{seed}.csv``.
-Killed and started again with the same arguments, it resumes from its last periodic save.
+Killed or interrupted (Ctrl-C: exit code 130) and started again with the same arguments,
+it resumes from its last periodic save, curves included. A checkpoint that is already
+there is checked (bytes against its sidecar, finite weights, the settings it was trained
+with against the profile's ``train`` and ``swarm`` sections and the arguments) and kept
+if it passes; otherwise the command stops naming what differs (``--fresh`` retrains).
 """
 
 from __future__ import annotations
@@ -17,11 +21,12 @@ import sys
 from functools import cache
 from pathlib import Path
 
+from windswarm.cli import command_help
 from windswarm.config import ConfigError, config_digest, load_config, section
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="windswarm train", description=__doc__.split("\n\n", 1)[1])
+    p = argparse.ArgumentParser(**command_help("train"))
     p.add_argument("--config", required=True, help="profile YAML, e.g. config/smoke.yaml")
     p.add_argument("--model", required=True, help="model name (windswarm.agents.MODELS)")
     p.add_argument("--seed", type=int, default=None, help="training seed (default: profile's)")
@@ -70,6 +75,21 @@ def train(argv: list[str]) -> int:
         for path in (out, ckpt.sidecar_path(out), *resume_files):
             path.unlink(missing_ok=True)
     if out.exists():
+        # a checkpoint that is there must still be the one this command would train
+        spec_swarm = dataclasses.replace(
+            swarm_cfg, state_prev_compensation=get_spec(args.model).prev_compensation
+        )
+        try:
+            problems = _stale(out, dataclasses.asdict(cfg), dataclasses.asdict(spec_swarm))
+        except ckpt.CheckpointError as exc:
+            _log(f"windswarm train: {exc}\n(--fresh to train it again)")
+            return 1
+        if problems:
+            _log(
+                f"windswarm train: {out} was trained with other settings than the profile's "
+                "and the arguments (--fresh to train it again):\n  " + "\n  ".join(problems)
+            )
+            return 1
         _log(f"windswarm train: {out} exists; nothing to do (--fresh to train again)")
         return 0
 
@@ -81,7 +101,8 @@ def train(argv: list[str]) -> int:
 
     @cache
     def winds(split: str):
-        return load_wind_split(wind_dir, split, device=device)
+        # "train" excludes the validation fields (train.val_fields, drawn from the root seed)
+        return load_wind_split(wind_dir, split, device, cfg.val_fields, int(config["seed"]))
 
     meta = {
         "profile": config,
@@ -95,7 +116,39 @@ def train(argv: list[str]) -> int:
     except (ckpt.CheckpointError, FloatingPointError, ValueError, FileNotFoundError) as exc:
         _log(f"windswarm train: {exc}")
         return 1
+    except KeyboardInterrupt:
+        resume = ckpt.resume_paths(out)[0]
+        kept = (
+            f"its last periodic save {resume} is kept: run the same command again to resume"
+            if resume.exists()
+            else "no periodic save was made yet"
+        )
+        _log(f"windswarm train: interrupted before {out} was written; {kept}")
+        return 130
     return 0
+
+
+def _stale(out: Path, train: dict, swarm: dict) -> list[str]:
+    """Settings under which ``out`` was trained that differ from this command's.
+
+    Loads ``out`` with every check of :func:`~windswarm.training.checkpoint.load_checkpoint`
+    (bytes against the sidecar, finiteness), then compares the sidecar's ``train``
+    (:func:`~windswarm.training.checkpoint.train_mismatch`, seed included) and ``swarm``.
+    """
+    import json
+
+    from windswarm.training import checkpoint as ckpt
+
+    ckpt.load_checkpoint(out)
+    sidecar = json.loads(ckpt.sidecar_path(out).read_text())
+    problems = ckpt.train_mismatch(sidecar.get("train", {}), train)
+    a, b = json.loads(json.dumps(sidecar.get("swarm", {}))), json.loads(json.dumps(swarm))
+    problems += [
+        f"swarm.{k}: trained {a.get(k)!r}, now {b.get(k)!r}"
+        for k in sorted(set(a) | set(b))
+        if a.get(k) != b.get(k)
+    ]
+    return problems
 
 
 def _cuda() -> bool:
