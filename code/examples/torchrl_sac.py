@@ -37,8 +37,8 @@ from windswarm.interfaces import SwarmTorchRLEnv
 from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.controllers import CompensationController, DisturbanceObserver, TrackingOnly
 from windswarm.swarm.env import Observation
-from windswarm.swarm.winds import load_wind_split
-from windswarm.wind.dataset import field_path, split_ids
+from windswarm.swarm.winds import load_wind_split, split_field_ids
+from windswarm.wind.dataset import field_path
 from windswarm.wind.sampler import WindBank
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # shared cores: do not spin-wait
@@ -153,17 +153,13 @@ def robot_batch(td: TensorDict, E: int, n: int) -> TensorDict:
 def train_fields(data_dir: str, count: int, config: dict, chosen: list[int] | None) -> WindBank:
     """The first ``count`` recorded train fields less the profile's validation fields, or the
     ``chosen`` ones (which must be train fields, and not validation fields)."""
-    ids = sorted(split_ids(data_dir, "train"))
-    val_fields = int(config.get("train", {}).get("val_fields", 0))
-    if val_fields:
-        from windswarm.swarm.winds import validation_ids
-
-        held_out = set(validation_ids(ids, val_fields, config["seed"]))
-        ids = [i for i in ids if i not in held_out]
+    ids = split_field_ids(data_dir, "train", int(config["train"]["val_fields"]), config["seed"])
     if chosen:
         wrong = sorted(set(chosen) - set(ids))
         if wrong:
-            raise SystemExit(f"--train-ids {wrong}: not train fields of {data_dir}/index.csv")
+            raise SystemExit(
+                f"--train-ids {wrong}: not training fields of {data_dir} (test or validation)"
+            )
         ids, count = sorted(chosen), len(chosen)
     return WindBank.from_files([field_path(i, data_dir) for i in ids[:count]])
 

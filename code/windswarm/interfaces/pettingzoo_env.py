@@ -103,7 +103,9 @@ class SwarmParallelEnv(ParallelEnv):
 
         config = load_config(profile)
         cfg = dataclasses.replace(section(config, "swarm", SwarmConfig), **swarm)
-        winds = load_wind_split(data_dir or config["wind_dir"], split)
+        # "train" leaves out the validation fields, as `windswarm train` does
+        val_fields, seed_root = int(config["train"]["val_fields"]), int(config["seed"])
+        winds = load_wind_split(data_dir or config["wind_dir"], split, "cpu", val_fields, seed_root)
         return cls(cfg, winds, seed, graph=graph)
 
     def observation_space(self, agent: str) -> spaces.Space:

@@ -133,8 +133,9 @@ class SwarmTorchRLEnv(EnvBase):
         ----------
         profile : path
             Profile YAML (``config/default.yaml``), validated against its schema.
-        split : {"train", "test"}
-            Wind split of ``index.csv``.
+        split : {"train", "val", "test"}
+            Wind split (:func:`windswarm.swarm.winds.load_wind_split`): ``train`` is the
+            recorded train fields less the profile's ``train.val_fields`` validation fields.
         data_dir : path, optional
             Wind folder; default the profile's ``wind_dir``.
         **swarm
@@ -146,7 +147,9 @@ class SwarmTorchRLEnv(EnvBase):
 
         config = load_config(profile)
         cfg = dataclasses.replace(section(config, "swarm", SwarmConfig), **swarm)
-        winds = load_wind_split(data_dir or config["wind_dir"], split)
+        # "train" leaves out the validation fields, as `windswarm train` does
+        val_fields, seed_root = int(config["train"]["val_fields"]), int(config["seed"])
+        winds = load_wind_split(data_dir or config["wind_dir"], split, "cpu", val_fields, seed_root)
         return cls(cfg, winds, num_envs, seed, graph=graph, privileged=privileged)
 
     # ------------------------------------------------------------------ specs
