@@ -6,7 +6,8 @@ Reads the results and categories that ``snakemake --report`` embeds in the HTML 
 ``var results = {...}`` and ``var categories = {...}`` scripts) and checks that
 
 - every figure or table in ``--figures`` (the workflow's build folder; a PDF and its PNG
-  twin count as one figure) has an entry in the report, with its file embedded;
+  twin count as one figure; the folder's README is not a result) has an entry in the
+  report, with its file embedded;
 - every entry has a caption that says what it shows and how it was made (a "How it
   was made" paragraph) and sits in one of the experiment groups of :data:`GROUPS`;
 - with ``--description``, the report opens with the workflow description
@@ -46,7 +47,7 @@ def expected_results(figures: Path) -> dict[str, list[str]]:
     """Figure or table stem -> its files in ``figures`` (PDF and PNG of one figure together)."""
     stems: dict[str, list[str]] = {}
     for path in sorted(figures.iterdir()):
-        if path.is_file() and path.suffix in RESULT_SUFFIXES:
+        if path.is_file() and path.suffix in RESULT_SUFFIXES and path.stem != "README":
             stems.setdefault(path.stem, []).append(path.name)
     return stems
 
