@@ -26,7 +26,6 @@ train:
   # 6 episodes of 8 teams (43 200 team-steps) and 9 002 SAC updates per model (2 per
   # collection step from the one that completes the 7 200 random transitions on: 4 501
   # steps): about 4 min per model on one core, so every model fits in the 2-hour budget.
-  # Validation: 5 of the 50 train fields (train.val_fields), never trained on.
   total_timesteps: 43200
   num_envs: 8
   learning_starts: 7200
@@ -37,6 +36,12 @@ train:
   eval_every: 7200
   eval_envs: 4
   num_threads: 1
+  # The shipped checkpoints predate the validation split: they trained on all 50 train
+  # fields and their curves are on the test fields. These two lines keep them valid (same
+  # config, same weights); delete both to hold out 5 validation fields (train.val_fields,
+  # never trained on) for the curves and design choices, then retrain (docs/statistics.md).
+  val_fields: 0
+  eval_split: test
 
 evaluation:
   episodes: 30  # 3 starts in each test field

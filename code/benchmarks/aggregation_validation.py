@@ -7,8 +7,8 @@
     python code/benchmarks/aggregation_validation.py report --work /tmp/agg \\
         --shipped checkpoints/full/seed0.pt checkpoints/full/seed1.pt checkpoints/full/seed2.pt
 
-The validation fields are the default profile's (``train.val_fields`` of the recorded train
-fields, :func:`windswarm.swarm.winds.validation_ids`); they are never trained on. The
+The validation fields are ``--val-fields`` (5) of the recorded train fields, drawn from the
+profile's seed (:func:`windswarm.swarm.winds.validation_ids`); they are never trained on. The
 models train with the default ``train`` section (budget, batch, seeds) and differ only in
 ``train.aggregation``. ``--pool`` limits the training fields to those present (a partial
 regeneration of ``wind_data/``); the pool is printed and recorded in each sidecar, and both
@@ -40,9 +40,11 @@ from windswarm.wind import WindBank
 from windswarm.wind.dataset import field_path
 
 
-def _setup(config_path: str):
+def _setup(config_path: str, val_fields: int):
     config = load_config(config_path)
-    sac = section(config, "train", SACConfig)
+    # the default profile pins val_fields: 0 for its shipped checkpoints; the study holds
+    # out the schema default's 5 validation fields (never trained on)
+    sac = replace(section(config, "train", SACConfig), val_fields=val_fields)
     data_dir = Path(config["wind_dir"])
     seed = int(config["seed"])
     val_ids = split_field_ids(data_dir, "val", sac.val_fields, seed)
@@ -51,7 +53,7 @@ def _setup(config_path: str):
 
 
 def cmd_train(args) -> None:
-    config, sac, data_dir, val_ids, train_ids = _setup(args.config)
+    config, sac, data_dir, val_ids, train_ids = _setup(args.config, args.val_fields)
     if args.pool:
         train_ids = [i for i in train_ids if field_path(i, data_dir).is_file()]
     print(f"validation fields {val_ids}; training on {len(train_ids)} fields {train_ids}")
@@ -82,7 +84,7 @@ def _field_scores(path: Path, config, eval_cfg, val_bank) -> tuple[np.ndarray, n
 
 
 def cmd_report(args) -> None:
-    config, sac, data_dir, val_ids, _ = _setup(args.config)
+    config, sac, data_dir, val_ids, _ = _setup(args.config, args.val_fields)
     eval_cfg = section(config, "evaluation", protocol.EvalConfig)
     eval_cfg = replace(eval_cfg, split="val", batch_envs=eval_cfg.episodes)
     val_bank = WindBank.from_files([field_path(i, data_dir) for i in val_ids])
@@ -134,6 +136,7 @@ def main() -> None:
     p.add_argument("--work", default="/tmp/agg", help="folder of the trained models")
     p.add_argument("--aggregation", choices=("mean", "sum"), default="sum")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--val-fields", type=int, default=5, help="validation fields, count")
     p.add_argument("--pool", action="store_true", help="train on the train fields present")
     p.add_argument("--shipped", nargs="*", help="shipped checkpoints to evaluate beside")
     args = p.parse_args()
