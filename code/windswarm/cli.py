@@ -1,4 +1,5 @@
-"""The ``windswarm`` command line (:mod:`windswarm.cli`).
+"""The ``windswarm`` command line (:mod:`windswarm.cli`)
+=====================================================
 
 ``windswarm <command> [options]`` (also ``python -m windswarm``). Each command lives in
 the stage that owns it and is imported only when called, so ``windswarm verify`` does not

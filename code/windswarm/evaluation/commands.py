@@ -1,5 +1,5 @@
 """The ``windswarm evaluate`` and ``export-results`` commands (:mod:`windswarm.evaluation.commands`)
-===============================================================================================
+=================================================================================================
 
 ``windswarm evaluate`` runs the frozen protocol (:mod:`windswarm.evaluation.protocol`) on
 one method and writes its record (netCDF):

@@ -1,5 +1,5 @@
 """Evaluate a controller with a profile's frozen protocol (:mod:`windswarm.evaluation.run`)
-=========================================================================================
+========================================================================================
 
 The library entry point behind ``windswarm evaluate``: give it any
 :class:`~windswarm.swarm.controllers.CompensationController` (a classical one, a trained

@@ -1,5 +1,5 @@
 """Compensation controllers and their registry (:mod:`windswarm.swarm.controllers`)
-==============================================================================
+================================================================================
 
 A compensation controller maps an :class:`~windswarm.swarm.env.Observation` (features
 and kNN graph) to a force ``f_c`` of shape (E, n, 2) in newtons, within ``±force_bound``
