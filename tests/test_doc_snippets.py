@@ -85,6 +85,8 @@ def test_licences_agree_across_license_pyproject_citation_and_data_card():
     assert license_text.startswith("MIT License") and "CC-BY-4.0" in license_text
     assert citation["version"] == pyproject["version"]
     data = next(r for r in citation["references"] if r["type"] == "data")
-    assert data["license"] == "CC-BY-4.0"
+    from windswarm.wind.release import DATASET_VERSION
+
+    assert data["license"] == "CC-BY-4.0" and data["version"] == DATASET_VERSION
     card = (ROOT / "wind_data" / "README.md").read_text()
     assert re.search(r"licen[cs]e\s*\|\s*CC-BY-4\.0", card, re.I), "data card licence row"
