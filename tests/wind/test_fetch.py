@@ -212,3 +212,25 @@ def test_the_wind_stage_fetches_instead_of_generating(server, clone, tmp_path):
     assert "rule verify_wind_field" in log
     assert ("wind_001.nc", None) in release.requests
     assert verify_directory(clone, ids=[1]) == []
+
+
+def test_a_fetch_profile_without_url_or_manifest_is_refused(tmp_path):
+    from windswarm.config import ConfigError
+    from windswarm.wind.config import WindConfig
+
+    with pytest.raises(ConfigError, match="wind.source: fetch needs wind.url"):
+        WindConfig(source="fetch")
+    with pytest.raises(ConfigError, match="wind.source: 'download' is neither"):
+        WindConfig(source="download", url="http://127.0.0.1:1")
+    # the workflow refuses fetch where there is no committed manifest to check against
+    profile = yaml.safe_load((PROJECT_ROOT / "config" / "smoke.yaml").read_text())
+    profile.update(wind_dir=str(tmp_path / "empty"), results_dir=str(tmp_path / "results"))
+    profile["wind"].update(source="fetch", url="http://127.0.0.1:1")
+    path = tmp_path / "profile.yaml"
+    path.write_text(yaml.safe_dump(profile))
+    cmd = [sys.executable, "-m", "snakemake", "-n", "--snakefile", str(PROJECT_ROOT / "Snakefile"),
+           "--directory", str(tmp_path), f"--configfile={path}", "all"]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode != 0
+    message = f"wind.source: fetch needs the committed {tmp_path / 'empty'}/index.csv"
+    assert message in out.stdout + out.stderr
