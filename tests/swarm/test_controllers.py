@@ -137,10 +137,11 @@ def _schema_names():
 def test_builtins_are_registered_and_the_schema_lists_exactly_them():
     from windswarm.swarm.controllers import CONTROLLERS
 
-    assert list(CONTROLLERS) == ["tracking", "observer", "integral", "oracle"]
+    builtins = [n for n, c in CONTROLLERS.items() if c.__module__ == "windswarm.swarm.controllers"]
+    assert builtins == ["tracking", "observer", "integral", "oracle"]
     swarm_names, classical = _schema_names()
     # a built-in registered with @register_controller must be added to both schema lists
-    assert swarm_names == list(CONTROLLERS) and classical == list(CONTROLLERS)
+    assert swarm_names == builtins and classical == builtins
     assert not any(cls.learned for cls in CONTROLLERS.values())
     assert make_controller(dataclasses.replace(QUIET, controller="observer")).label == (
         "Disturbance observer"
