@@ -1,6 +1,6 @@
 """Train a shared per-robot SAC policy with TorchRL on windswarm, then run the frozen protocol.
 
-    python code/examples/torchrl_sac.py --config config/default.yaml            # ~4 min on CPU
+    python code/examples/torchrl_sac.py --config config/default.yaml            # minutes on CPU
     python code/examples/torchrl_sac.py --config config/smoke.yaml --steps 600  # seconds
 
 What it shows: windswarm's TorchRL environment (:class:`windswarm.interfaces.SwarmTorchRLEnv`)
@@ -56,7 +56,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--config", default="config/default.yaml", help="profile YAML")
     p.add_argument("--data-dir", help="wind folder (default: the profile's wind_dir)")
     p.add_argument("--seed", type=int, default=0, help="training seed")
-    p.add_argument("--steps", type=int, default=9000, help="team-steps of training, count")
+    p.add_argument("--steps", type=int, default=6000, help="team-steps of training, count")
     p.add_argument("--num-envs", type=int, default=4, help="teams stepped together, count")
     p.add_argument("--train-fields", type=int, default=10, help="first train fields used, count")
     p.add_argument(
