@@ -210,3 +210,31 @@ def test_misuse_is_a_clear_error():
         SwarmEnv(dataclasses.replace(QUIET, episode_steps=1000), varying_bank(), 1, seed=0)
     with pytest.raises(ValueError, match="does not fit in the 10 x 10 m domain"):
         SwarmEnv(dataclasses.replace(QUIET, n=196), varying_bank(), 1, seed=0)
+
+
+@pytest.mark.parametrize("drag_update", ["step", "substep"])
+def test_nan_in_a_wind_field_is_named_with_its_file_and_frame(drag_update):
+    good = varying_bank(fields=3)
+    data = good.data.clone()
+    data[2, 7, 1] = float("nan")  # field id 42, frame 7 (t = 7 s), v
+    bank = type(good)(data, good.t0, good.dt, good.lx, good.ly, ids=[40, 41, 42])
+    cfg = dataclasses.replace(QUIET, n=4, k=3, episode_steps=300, drag_update=drag_update)
+    env = SwarmEnv(cfg, bank, 1, seed=0)
+    env.reset(fields=torch.tensor([2]))
+    with pytest.raises(FloatingPointError) as err:
+        for _ in range(300):
+            env.step(torch.zeros(1, 4, 2, dtype=torch.float64))
+    message = str(err.value)
+    assert "wind field id 42 (file wind_042.nc), frame 7 (t = 7 s)" in message, message
+    assert message.startswith("non-finite wind: v sampled at t = "), message
+    assert env.time >= 6.0  # only samples that touch frame 7 (t in [6, 8] s) are NaN
+
+
+def test_nan_compensation_is_blamed_on_the_controller_not_the_wind():
+    env = SwarmEnv(dataclasses.replace(QUIET, n=4, k=3), varying_bank(), 2, seed=0)
+    env.reset()
+    force = torch.zeros(2, 4, 2, dtype=torch.float64)
+    force[1, 3, 0] = float("nan")
+    with pytest.raises(FloatingPointError, match=r"compensation force has 1 non-finite value\(s\), "
+                       r"first at environment 1, robot 3: the controller made them"):  # fmt: skip
+        env.step(force)

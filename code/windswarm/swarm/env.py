@@ -51,7 +51,7 @@ from windswarm.swarm.dynamics import drag_force, euler_held, euler_substep, held
 from windswarm.swarm.formation import Targets, lattice
 from windswarm.swarm.graph import knn
 from windswarm.swarm.sensors import NoiseStream, pressure
-from windswarm.wind.sampler import VARIABLES, WindBank
+from windswarm.wind.sampler import VARIABLES, WindBank, WindQueryError
 
 EPISODE_STREAM, NOISE_STREAM = 0, 1  # independent random streams of each environment
 
@@ -259,28 +259,31 @@ class SwarmEnv:
                 f"compensation must have shape {tuple(self.position.shape)} (E, n, 2), "
                 f"got {tuple(compensation.shape)}"
             )
-        if not bool(torch.isfinite(compensation).all()):
+        f_c = compensation.detach().to(self.position).clamp(-self.force_bound, self.force_bound)
+        try:
+            u = self._u_tt + f_c  # (E, n, 2) N, held over the step
+            if cfg.drag_update == "step":
+                f_drag = self.drag
+                a = (u + f_drag) / cfg.mass
+                self.position, self.velocity = euler_held(
+                    self.position, self.velocity, a, cfg.dt, cfg.substeps
+                )
+            else:
+                f_drag = self._integrate_substeps(u)
+
+            measured_prev, u_tt_prev = self._measured, self._u_tt
+            self._step += 1
+            self._compensation = f_c
+            self._sense()
+        except WindQueryError as err:  # non-finite positions: name f_c if it is their source
+            if bool(torch.isfinite(compensation).all()):
+                raise
             e, i, _ = (int(j) for j in (~torch.isfinite(compensation)).nonzero()[0])
             raise FloatingPointError(
                 f"SwarmEnv.step: the compensation force has "
                 f"{int((~torch.isfinite(compensation)).sum())} non-finite value(s), first at "
-                f"environment {e}, robot {i}, at step {self._step}: the controller made them"
-            )
-        f_c = compensation.detach().to(self.position).clamp(-self.force_bound, self.force_bound)
-        u = self._u_tt + f_c  # (E, n, 2) N, held over the step
-        if cfg.drag_update == "step":
-            f_drag = self.drag
-            a = (u + f_drag) / cfg.mass
-            self.position, self.velocity = euler_held(
-                self.position, self.velocity, a, cfg.dt, cfg.substeps
-            )
-        else:
-            f_drag = self._integrate_substeps(u)
-
-        measured_prev, u_tt_prev = self._measured, self._u_tt
-        self._step += 1
-        self._compensation = f_c
-        self._sense()
+                f"environment {e}, robot {i}: the controller made them"
+            ) from err
 
         r_prev, v_prev = measured_prev[..., :2], measured_prev[..., 2:4]
         r_sim = r_prev + cfg.dt * v_prev
