@@ -54,6 +54,7 @@ if RECORDED_INDEX:
             nc=wind_files(),
             index=f"{WIND_DIR}/index.csv",
             sums=f"{WIND_DIR}/SHA256SUMS",
+            fingerprints=f"{WIND_DIR}/fingerprints.nc4",
         output:
             f"{RESULTS}/wind_index_checked.txt",
         log:
@@ -66,11 +67,13 @@ if RECORDED_INDEX:
 else:
 
     rule index_wind:
+        # no recorded index (smoke, a new profile): these files become the reference
         input:
             wind_files(),
         output:
             index=f"{WIND_DIR}/index.csv",
             sums=f"{WIND_DIR}/SHA256SUMS",
+            fingerprints=f"{WIND_DIR}/fingerprints.nc4",
         log:
             f"{RESULTS}/logs/index_wind.log",
         params:
@@ -80,9 +83,11 @@ else:
 
 
 rule verify_wind:
+    # the whole folder: every field's level, plus extra files and an edited index
     input:
         wind_files(),
         index=f"{WIND_DIR}/index.csv",
+        fingerprints=f"{WIND_DIR}/fingerprints.nc4",
     output:
         f"{RESULTS}/wind_verified.txt",
     log:
@@ -95,11 +100,15 @@ rule verify_wind:
 
 rule verify_wind_field:
     # what later stages depend on: one field checked against the recorded manifests
-    # (ancient: a committed index is the reference, never rebuilt for a single target)
+    # (ancient: a committed index is the reference, never rebuilt for a single target).
+    # Bit-identical or equivalent (regenerated on other hardware, within the measured
+    # tolerance of docs/wind_verification.md, said once in the log) goes on; a fault or a
+    # different flow stops the pipeline here.
     input:
         nc=f"{WIND_DIR}/wind_{{id}}.nc",
         index=ancient(f"{WIND_DIR}/index.csv"),
         sums=ancient(f"{WIND_DIR}/SHA256SUMS"),
+        fingerprints=ancient(f"{WIND_DIR}/fingerprints.nc4"),
     output:
         f"{RESULTS}/verified/wind_{{id}}.ok",
     log:

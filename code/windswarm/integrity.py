@@ -2,15 +2,23 @@
 
 Shared by the wind files (``wind_data/SHA256SUMS``) and the shipped checkpoints
 (``checkpoints/SHA256SUMS``); paths in a manifest are relative to its folder.
+
+A committed manifest is the canonical build's and is never rewritten by the pipeline.
+A file regenerated here that is equivalent but not bit-identical (other hardware) gets a
+*local record* instead, written when it is generated: ``<folder>/.local/<name>.json``
+with its sha256 and size (git-ignored). Later stages check the file against it, so a
+corruption of the local file is still caught.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 from pathlib import Path
 
 SUMS_NAME = "SHA256SUMS"
+LOCAL_DIR = ".local"
 
 
 class ManifestError(ValueError):
@@ -76,3 +84,34 @@ def check_sums(folder: str | Path) -> list[str]:
         elif file_sha256(path) != digest:
             problems.append(f"{path}: wrong checksum (expected {digest[:12]}...)")
     return problems
+
+
+def local_record_path(path: str | Path) -> Path:
+    """Where the local record of ``path`` lives: ``<folder>/.local/<name>.json``."""
+    path = Path(path)
+    return path.parent / LOCAL_DIR / f"{path.name}.json"
+
+
+def write_local_record(path: str | Path, **extra: object) -> Path:
+    """Record ``path``'s sha256 and size (plus ``extra`` JSON-able facts) as written here."""
+    path = Path(path)
+    record = {"file": path.name, "sha256": file_sha256(path), "bytes": path.stat().st_size}
+    record.update(extra)
+    target = local_record_path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(target, json.dumps(record, indent=1) + "\n")
+    return target
+
+
+def read_local_record(path: str | Path) -> dict | None:
+    """The local record of ``path``, or None; ManifestError naming a record that is not JSON."""
+    record_path = local_record_path(path)
+    if not record_path.is_file():
+        return None
+    try:
+        record = json.loads(record_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ManifestError(f"{record_path}: not a local record ({exc})") from exc
+    if not isinstance(record, dict) or len(str(record.get("sha256", ""))) != 64:
+        raise ManifestError(f"{record_path}: local record without a sha256")
+    return record

@@ -157,5 +157,6 @@ def test_regenerated_files_are_checked_against_the_recorded_index(wind_copy, cap
     changed.to_netcdf(field_path(1, wind_copy))
     assert cli(["index-wind", *files, "--data-dir", str(wind_copy)]) == 1
     err = capsys.readouterr().err
-    assert "wind_001.nc: content_hash" in err and "wind_000.nc" not in err
+    assert "wind_001.nc: wrong checksum" in err and "wind_000.nc" not in err
+    assert "no local record" in err and "flow: different" in err
     assert (wind_copy / "index.csv").read_text() == recorded

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import logging
+import re
 import sys
 from pathlib import Path
 
+from windswarm.cli import command_help
 from windswarm.config import load_config, section
 from windswarm.wind.config import WindConfig
 
@@ -18,7 +20,7 @@ def _logging() -> None:
 
 def generate_wind(argv: list[str]) -> int:
     """Simulate one field and write it as netCDF."""
-    parser = argparse.ArgumentParser(prog="windswarm generate-wind", description=__doc__)
+    parser = argparse.ArgumentParser(**command_help("generate-wind"))
     parser.add_argument("--config", required=True, help="profile YAML (config/*.yaml)")
     parser.add_argument("--id", type=int, required=True, help="field id, 0 .. n_fields - 1")
     parser.add_argument("--out", type=Path, required=True, help="output wind_XXX.nc")
@@ -28,11 +30,15 @@ def generate_wind(argv: list[str]) -> int:
     if not 0 <= args.id < cfg.n_fields:
         parser.error(f"--id {args.id} outside 0 .. {cfg.n_fields - 1} (wind.n_fields)")
 
+    from windswarm.integrity import write_local_record
     from windswarm.wind.dataset import write_field
-    from windswarm.wind.generate import simulate_field
+    from windswarm.wind.generate import extra_fftw_flags, simulate_field
 
     result = simulate_field(cfg, args.id)
     write_field(result, cfg, args.out)
+    # the local record: if these bytes are not the canonical ones (other hardware), later
+    # stages still check the file against what was written here
+    write_local_record(args.out, fftw_flags=list(extra_fftw_flags()), seed=result.seed)
     logging.getLogger("windswarm").info(
         "wrote %s: seed %d, scale %.4f, %d attempt(s), %.1f s wall",
         args.out,
@@ -45,56 +51,123 @@ def generate_wind(argv: list[str]) -> int:
 
 
 def index_wind(argv: list[str]) -> int:
-    """Write index.csv and SHA256SUMS, or check the files against recorded ones."""
-    parser = argparse.ArgumentParser(prog="windswarm index-wind", description=__doc__)
+    """Write index.csv, fingerprints.nc4 and SHA256SUMS, or check files against recorded ones."""
+    parser = argparse.ArgumentParser(**command_help("index-wind"))
     parser.add_argument("files", nargs="+", type=Path, help="wind_XXX.nc files")
     parser.add_argument("--data-dir", type=Path, required=True, help="where the index lives")
     parser.add_argument("--force", action="store_true",
-                        help="overwrite a recorded index that the files do not match")  # fmt: skip
+                        help="write a new reference over a recorded index (explicit, "
+                             "never run by the pipeline)")  # fmt: skip
     args = parser.parse_args(argv)
     from windswarm.wind import dataset
 
     if (args.data_dir / dataset.INDEX_NAME).is_file() and not args.force:
-        # a recorded (committed) index is the reference: regenerated files must match it
-        problems = dataset.compare_with_index(dataset.compute_index(args.files), args.data_dir)
-        for problem in problems:
-            print(problem, file=sys.stderr)
-        if problems:
-            message = "the recorded files are kept (use --force to replace them)"
-            print(f"index-wind: {len(problems)} difference(s); {message}", file=sys.stderr)
+        # a recorded (committed) index is the reference: regenerated files are verified
+        # against it (bit-identical or equivalent pass), never written over it
+        ids = []
+        for path in args.files:
+            if path.parent.resolve() != args.data_dir.resolve():
+                parser.error(f"{path}: not in --data-dir {args.data_dir}")
+            match = re.fullmatch(r"wind_(\d+)\.nc", path.name)
+            if match is None:
+                parser.error(f"{path}: not a wind_XXX.nc file name")
+            ids.append(int(match.group(1)))
+        from windswarm.wind.verify import verify_wind
+
+        report = verify_wind(args.data_dir, ids=sorted(ids))
+        _print_report(report, "index-wind")
+        if not report.ok:
+            message = "the recorded files are kept (use --force to write a new reference)"
+            print(f"index-wind: {message}", file=sys.stderr)
             return 1
-        print(f"{len(args.files)} fields match the recorded index in {args.data_dir}")
+        print(f"{len(ids)} fields match the recorded index in {args.data_dir}")
         return 0
     rows = dataset.write_index(args.files, args.data_dir)
     print(f"indexed {len(rows)} fields in {args.data_dir}")
     return 0
 
 
+def _print_report(report, prog: str) -> None:
+    """The table on stdout; the problems and a one-line summary of equivalents on stderr."""
+    print(report.table())
+    for problem in report.all_problems():
+        print(problem, file=sys.stderr)
+    equivalent = [f"{c.field_id:03d}" for c in report.fields if c.level == "equivalent"]
+    if equivalent:
+        # said once: the pipeline goes on with fields that are the same flow, other bits
+        summary = f"{len(equivalent)} field(s) equivalent within the tolerance, not bit-identical"
+        print(f"{prog}: {summary} (regenerated here): {' '.join(equivalent)}", file=sys.stderr)
+
+
 def verify(argv: list[str]) -> int:
-    """Check wind files (and checkpoints, if given) against their manifests."""
-    parser = argparse.ArgumentParser(prog="windswarm verify", description=__doc__)
-    parser.add_argument("data_dir", nargs="?", type=Path, default=Path("wind_data"))
-    parser.add_argument("--ids", type=int, nargs="*", help="only these field ids")
+    """Check wind files (integrity, then reproducibility level) and/or shipped checkpoints."""
+    parser = argparse.ArgumentParser(**command_help("verify"))
+    parser.add_argument(
+        "data_dir",
+        nargs="?",
+        type=Path,
+        help="wind folder (default wind_data; none when only --checkpoints is given)",
+    )
+    parser.add_argument("--ids", type=int, nargs="+", help="only these field ids")
     parser.add_argument("--split", choices=["train", "test"], help="only this split")
-    parser.add_argument("--shallow", action="store_true", help="skip the content hashes")
-    parser.add_argument("--checkpoints", type=Path, metavar="DIR",
-                        help="also check DIR/SHA256SUMS (shipped checkpoints)")  # fmt: skip
+    parser.add_argument(
+        "--shallow", action="store_true", help="do not open canonical files (sha256 only)"
+    )
+    parser.add_argument(
+        "--checkpoints",
+        type=Path,
+        metavar="DIR",
+        help="check DIR/SHA256SUMS (shipped checkpoints), in its own report",
+    )
     args = parser.parse_args(argv)
-    from windswarm.wind.dataset import split_ids, verify_directory
+    wind_asked = args.data_dir is not None or args.ids or args.split or args.checkpoints is None
+    status = 0
+    if wind_asked:
+        status |= _verify_wind(args.data_dir or Path("wind_data"), args)
+    if args.checkpoints is not None:
+        status |= _verify_checkpoints(args.checkpoints)
+    return status
+
+
+def _verify_wind(data_dir: Path, args) -> int:
+    from windswarm.wind.dataset import WindFileError, split_ids
+    from windswarm.wind.verify import verify_wind
 
     ids = args.ids
     if args.split:
-        ids = split_ids(args.data_dir, args.split)
-    problems = verify_directory(args.data_dir, ids=ids, deep=not args.shallow)
-    if args.checkpoints is not None:
-        from windswarm.integrity import check_sums
+        try:
+            ids = sorted(set(split_ids(data_dir, args.split)) & set(ids or range(10**6)))
+        except WindFileError as exc:
+            print(exc, file=sys.stderr)
+            print(f"verify: {data_dir}: cannot select split {args.split}", file=sys.stderr)
+            return 1
+    report = verify_wind(data_dir, ids=ids, deep=not args.shallow)
+    _print_report(report, "verify")
+    levels = ", ".join(
+        f"{report.count(level)} {level}"
+        for level in ("bit-identical", "equivalent", "different", "fault")
+        if report.count(level)
+    )
+    if not report.ok:
+        n = len(report.all_problems())
+        print(
+            f"verify: {n} problem(s) in {data_dir} ({levels or 'no field checked'})",
+            file=sys.stderr,
+        )
+        return 1
+    print(f"verify: {data_dir} OK ({levels})")
+    return 0
 
-        problems += check_sums(args.checkpoints)
+
+def _verify_checkpoints(folder: Path) -> int:
+    from windswarm.integrity import SUMS_NAME, check_sums, load_sums
+
+    problems = check_sums(folder)
     for problem in problems:
         print(problem, file=sys.stderr)
     if problems:
-        print(f"verify: {len(problems)} problem(s) in {args.data_dir}", file=sys.stderr)
+        print(f"verify: {len(problems)} problem(s) in {folder}", file=sys.stderr)
         return 1
-    checked = f" and {args.checkpoints}" if args.checkpoints is not None else ""
-    print(f"verify: {args.data_dir}{checked} OK")
+    n = len(load_sums(folder)[0])
+    print(f"verify: {folder} OK ({n} files of {folder / SUMS_NAME})")
     return 0

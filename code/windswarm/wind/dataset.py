@@ -6,10 +6,14 @@ One CF-1.12 / ACDD-1.3 netCDF-4 file per field, ``wind_{id:03d}.nc``, dims
 
 - ``index.csv``: one row per field (id, seed, split, parameters, sha256, content hash,
   bytes, max speed, mean Re), the only record of the train/test split;
-- ``SHA256SUMS``: the files' sha256 in ``sha256sum -c`` format.
+- ``fingerprints.nc4``: a small flow fingerprint per field (:mod:`.fingerprint`), the
+  reference a field regenerated on other hardware is compared with;
+- ``SHA256SUMS``: the sha256 of the files, the index and the fingerprints, in
+  ``sha256sum -c`` format.
 
 Two checksums because the bytes of a netCDF file depend on the library that wrote it,
-while :func:`content_hash` depends only on the array values.
+while :func:`content_hash` depends only on the array values. Verification (integrity and
+reproducibility levels) is :mod:`.verify`.
 
 .. autosummary::
 
@@ -30,12 +34,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from windswarm.integrity import (
-    SUMS_NAME,
-    atomic_write_text,
-    file_sha256,
-    load_sums,
-)
+from windswarm.integrity import SUMS_NAME, atomic_write_text, file_sha256
 from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
 from windswarm.wind.generate import FieldResult
 from windswarm.wind.release import provenance_attrs
@@ -241,49 +240,80 @@ def compute_index(paths: list[str | Path]) -> list[dict[str, object]]:
 
 
 def write_index(paths: list[str | Path], data_dir: str | Path) -> list[dict[str, object]]:
-    """Write ``index.csv`` and ``SHA256SUMS`` for ``paths`` (sorted by id) into ``data_dir``."""
+    """Write the reference of ``paths`` into ``data_dir``: a new reference, never a check.
+
+    ``index.csv`` (rows sorted by id), ``fingerprints.nc4`` (the flow fingerprint of each
+    field, :mod:`windswarm.wind.fingerprint`) and ``SHA256SUMS`` (the files, the index
+    and the fingerprints, so that an edited index is caught like an altered file).
+    """
+    from windswarm.wind.fingerprint import FINGERPRINT_NAME, fingerprint, write_fingerprints
+
     data_dir = Path(data_dir)
     rows = compute_index(paths)
+    prints = {}
+    for path in paths:
+        with open_field(path) as ds:
+            prints[int(ds.attrs["field_id"])] = fingerprint(ds.load())
+    write_fingerprints(prints, data_dir / FINGERPRINT_NAME)
     lines = [",".join(INDEX_COLUMNS)]
     lines += [",".join(str(r[c]) for c in INDEX_COLUMNS) for r in rows]
     atomic_write_text(data_dir / INDEX_NAME, "\n".join(lines) + "\n")
     sums = "".join(f"{r['sha256']}  {field_path(int(r['id']), '.').name}\n" for r in rows)
+    for name in (FINGERPRINT_NAME, INDEX_NAME):
+        sums += f"{file_sha256(data_dir / name)}  {name}\n"
     atomic_write_text(data_dir / SUMS_NAME, sums)
     return rows
 
 
-def compare_with_index(rows: list[dict[str, object]], data_dir: str | Path) -> list[str]:
-    """Differences between freshly computed ``rows`` and the recorded ``index.csv``.
-
-    Used when files are regenerated beside committed manifests: the recorded index is
-    the reference, and each field whose seed, content hash or sha256 differs is named.
-    """
-    data_dir = Path(data_dir)
-    recorded = {int(r["id"]): r for r in read_index(data_dir)}
-    problems = []
-    for row in rows:
-        path = field_path(int(row["id"]), data_dir)
-        ref = recorded.get(int(row["id"]))
-        if ref is None:
-            problems.append(f"{path}: id {row['id']} is not in the recorded {INDEX_NAME}")
-            continue
-        for key in ("seed", "split", "content_hash", "sha256"):
-            if str(row[key]) != ref[key]:
-                problems.append(f"{path}: {key} {str(row[key])[:16]} differs from the recorded "
-                                f"{ref[key][:16]}")  # fmt: skip
-    return problems
+def _check_row(row: dict[str, str | None]) -> str | None:
+    """What is wrong with one index row, or None."""
+    if None in row or any(row[c] is None for c in INDEX_COLUMNS):
+        n = sum(row[c] is not None for c in INDEX_COLUMNS) + len(row.get(None) or ())
+        return f"{n} values, expected {len(INDEX_COLUMNS)} columns"
+    for column in ("id", "seed", "sim_grid", "store_grid", "n_frames", "bytes"):
+        if not row[column].isdigit():
+            return f"{column} {row[column]!r} is not a non-negative integer"
+    for column in ("scale", "frame_period_s", "forcing_rate_m2_s3", "viscosity_m2_s",
+                   "max_speed_m_s", "mean_reynolds_number"):  # fmt: skip
+        try:
+            float(row[column])
+        except ValueError:
+            return f"{column} {row[column]!r} is not a number"
+    if row["split"] not in ("train", "test"):
+        return f"split {row['split']!r} is neither 'train' nor 'test'"
+    for column in ("sha256", "content_hash"):
+        value = row[column]
+        if len(value) != 64 or any(c not in "0123456789abcdef" for c in value):
+            return f"{column} {value[:20]!r} is not a sha256 hex digest"
+    return None
 
 
 def read_index(data_dir: str | Path) -> list[dict[str, str]]:
-    """Rows of ``index.csv`` as dicts of strings."""
+    """Rows of ``index.csv`` as dicts of strings, each row checked.
+
+    Raises
+    ------
+    WindFileError
+        Naming the file and line of a missing column, a malformed row (wrong number of
+        values, a non-numeric id, an unknown split, a bad hash) or a repeated id.
+    """
     path = Path(data_dir) / INDEX_NAME
     if not path.is_file():
         raise WindFileError(f"{path}: index not found (run `windswarm index-wind`)")
     with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    missing = set(INDEX_COLUMNS) - set(rows[0] if rows else INDEX_COLUMNS)
-    if missing:
-        raise WindFileError(f"{path}: missing column(s) {sorted(missing)}")
+        reader = csv.DictReader(f)
+        missing = set(INDEX_COLUMNS) - set(reader.fieldnames or ())
+        if missing:
+            raise WindFileError(f"{path}:1: missing column(s) {sorted(missing)}")
+        rows, seen = [], {}
+        for row in reader:
+            problem = _check_row(row)
+            if problem is None and row["id"] in seen:
+                problem = f"id {row['id']} repeats line {seen[row['id']]}"
+            if problem:
+                raise WindFileError(f"{path}:{reader.line_num}: bad row: {problem}")
+            seen[row["id"]] = reader.line_num
+            rows.append(row)
     return rows
 
 
@@ -298,54 +328,11 @@ def split_ids(data_dir: str | Path, split: str) -> list[int]:
 def verify_directory(
     data_dir: str | Path, ids: list[int] | None = None, deep: bool = True
 ) -> list[str]:
-    """Check the files of ``data_dir`` against ``index.csv`` and ``SHA256SUMS``.
+    """Problems of the files of ``data_dir``, one message each naming the file; [] when all pass.
 
-    Parameters
-    ----------
-    ids : list of int, optional
-        Only these fields (default: every field of the index).
-    deep : bool
-        Also open each file and compare its variables and content hash.
-
-    Returns
-    -------
-    list of str
-        One message per problem, each naming the file; empty when all is well.
+    Shorthand for :func:`windswarm.wind.verify.verify_wind` (which also gives each
+    field's level: bit-identical, equivalent, different or fault).
     """
-    data_dir = Path(data_dir)
-    try:
-        rows = {int(r["id"]): r for r in read_index(data_dir)}
-    except WindFileError as exc:
-        return [str(exc)]
-    sums, problems = load_sums(data_dir)
-    if problems:
-        return problems
-    for field_id in ids if ids is not None else sorted(rows):
-        path = field_path(field_id, data_dir)
-        row = rows.get(field_id)
-        if row is None:
-            problems.append(f"{path}: id {field_id} is not in {INDEX_NAME}")
-            continue
-        if not path.is_file():
-            problems.append(f"{path}: missing")
-            continue
-        size = path.stat().st_size
-        if size != int(row["bytes"]):
-            what = "truncated" if size < int(row["bytes"]) else "larger than recorded"
-            problems.append(f"{path}: {what} ({size} bytes, index says {row['bytes']})")
-            continue
-        digest = file_sha256(path)
-        if sums.get(path.name) is None:
-            problems.append(f"{path}: not listed in {SUMS_NAME}")
-        elif digest != sums[path.name] or digest != row["sha256"]:
-            problems.append(f"{path}: wrong checksum (sha256 {digest[:12]}..., expected "
-                            f"{sums[path.name][:12]}...)")  # fmt: skip
-            continue
-        if deep:
-            try:
-                with open_field(path) as ds:
-                    if content_hash(ds) != row["content_hash"]:
-                        problems.append(f"{path}: array contents differ from the index")
-            except WindFileError as exc:
-                problems.append(str(exc))
-    return problems
+    from windswarm.wind.verify import verify_wind
+
+    return verify_wind(data_dir, ids=ids, deep=deep).all_problems()
