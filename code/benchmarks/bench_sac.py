@@ -1,6 +1,6 @@
 """SAC update throughput at n = 25, old code against new, side by side.
 
-    python code/benchmarks/bench_sac.py                 # about 2.5 min
+    python code/benchmarks/bench_sac.py                 # about 2.5 min on free cores
     python code/benchmarks/bench_sac.py --old-commit 3642243 --threads 2 1 --repeats 3
 
 One update is :meth:`windswarm.training.sac.SACLearner.update`, the function the training
@@ -211,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--threads", type=int, nargs="+", default=[2, 1])
     p.add_argument("--repeats", type=int, default=3, help="old/new alternations per case")
-    p.add_argument("--seconds", type=float, default=1.5, help="timed duration per repeat")
+    p.add_argument("--seconds", type=float, default=1.2, help="timed duration per repeat")
     args = p.parse_args(argv)
     if args.worker:
         worker(args.worker)

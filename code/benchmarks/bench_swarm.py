@@ -1,6 +1,6 @@
 """Swarm simulator throughput, old code against new, side by side.
 
-    python code/benchmarks/bench_swarm.py                 # about 1 min
+    python code/benchmarks/bench_swarm.py                 # about 1 min on free cores
     python code/benchmarks/bench_swarm.py --old-commit 3642243 --threads 1 --repeats 5
 
 For E x n in {1 x 25, 64 x 25, 16 x 100}, runs tracking-only steps (zero compensation,
