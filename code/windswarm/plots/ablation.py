@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         bars.errorbar(e.point, yi, xerr=err, fmt="o", ms=3, capsize=2, color=_methods.color(name))
     bars.set_yticks(y, [_methods.label(n) for n in names], fontsize=6)
     bars.set(xscale=scale, xlabel="episode-mean position error (m)", ylim=(-0.6, len(names) - 0.4))
-    bars.set_title(_methods.statistic_note(whole, results), loc="right")
+    bars.set_title(_methods.statistic_note(whole, results), loc="right", fontsize=6)
     _methods.panel_tag(ax, "(a)")
     _methods.panel_tag(bars, "(b)")
     _style.save(fig, args.out)

@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     _methods.band(ax, time, total[args.ours], ours, f"{_methods.label(args.ours)}: total")
     _methods.band(ax, time, tracking[args.ours], ours, "its tracking component", ls=":", lw=1.3)
     _methods.band(ax, time, total[args.baseline], base, _methods.label(args.baseline))
-    ax.set_title(_methods.statistic_note(total, results), loc="right")
+    ax.set_title(_methods.statistic_note(total, results), loc="right", fontsize=6)
     ax.set(xlabel="time (s)", ylabel="control force magnitude (N)", xlim=(time[0], time[-1]))
     ax.set_ylim(bottom=0)
     ax.legend(loc="best")

@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
         ax.set_ylabel(ylabel)
         ax.set_ylim(bottom=0)
         _methods.panel_tag(ax, f"({tag})")
-    axes[0].set_title(_methods.statistic_note(estimates, results), loc="right")
+    axes[0].set_title(_methods.statistic_note(estimates, results), loc="right", fontsize=6)
     axes[0].legend(loc="best")
     axes[1].set_xlabel("time (s)")
     axes[1].set_xlim(time[0], time[-1])

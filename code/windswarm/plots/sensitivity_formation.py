@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     ax.set_yticks(range(len(train)), [str(n) for n in train])
     ax.set(xlabel="robots at test, $n^{test}$", ylabel="robots in training, $n^{train}$")
     ax.grid(False)
-    ax.set_title(_methods.statistic_note(estimates, results, ci=False), loc="right")
+    ax.set_title(_methods.statistic_note(estimates, results, ci=False), loc="right", fontsize=6)
     fig.colorbar(image, ax=ax, label="mean position error (m)", pad=0.02)
     _style.save(fig, args.out)
     print(f"wrote {args.out}")

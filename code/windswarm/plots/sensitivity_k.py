@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, c in zip(names, colors, strict=True):
         attrs = results[name].attrs
         _methods.band(ax, time, estimates[name], c, f"k = {attrs['k']}")
-    ax.set_title(_methods.statistic_note(estimates, results), loc="right")
+    ax.set_title(_methods.statistic_note(estimates, results), loc="right", fontsize=6)
     ax.set(xlabel="time (s)", ylabel="position error (m)", xlim=(time[0], time[-1]))
     ax.set_ylim(bottom=0)
     ax.legend(loc="upper left", ncol=len(names), columnspacing=0.8, handlelength=1.2)
