@@ -42,6 +42,7 @@ CANONICAL_URL: str | None = None
 PART_SUFFIX = ".tmp.part"  # git-ignored by ``*.tmp*``
 CHUNK = 1 << 16  # bytes per read: a broken transfer loses at most this much of its part
 RELEASE_EXTRAS = ("index.csv", SUMS_NAME, "README.md")  # packed beside the wind files
+OPTIONAL_EXTRAS = ("statistics.csv",)  # packed when present (windswarm wind-stats)
 
 
 class FetchError(RuntimeError):
@@ -220,7 +221,8 @@ def pack(data_dir: str | Path, out_dir: str | Path, name: str | None = None) -> 
 
     Every file listed in ``data_dir/SHA256SUMS`` (the wind files and any other record it
     lists) is checked against it first; the archive holds them with ``index.csv``,
-    ``SHA256SUMS`` and the data card ``README.md`` under one folder, with fixed owners,
+    ``SHA256SUMS``, the data card ``README.md`` and ``statistics.csv`` (when there) under
+    one folder, with fixed owners,
     modes and times, so the same files give the same archive bytes.
 
     Parameters
@@ -251,6 +253,7 @@ def pack(data_dir: str | Path, out_dir: str | Path, name: str | None = None) -> 
         raise FetchError(f"{data_dir / SUMS_NAME}: lists no wind file")
     entries = dict(sorted(read_sums(data_dir / SUMS_NAME).items()))  # wind files and the rest
     extras = [e for e in RELEASE_EXTRAS if e not in entries]
+    optional = [e for e in OPTIONAL_EXTRAS if e not in entries and (data_dir / e).is_file()]
     problems = []
     for number, (file_name, digest) in enumerate(entries.items(), 1):
         path = data_dir / file_name
@@ -271,7 +274,7 @@ def pack(data_dir: str | Path, out_dir: str | Path, name: str | None = None) -> 
     tmp = archive.with_name(f".{archive.name}.tmp{os.getpid()}")
     try:
         with tarfile.open(tmp, "w", format=tarfile.PAX_FORMAT) as tar:
-            for file_name in (*extras, *entries):
+            for file_name in (*extras, *optional, *entries):
                 info = tar.gettarinfo(str(data_dir / file_name), arcname=f"{name}/{file_name}")
                 info.mtime, info.mode = 0, 0o644
                 info.uid = info.gid = 0
