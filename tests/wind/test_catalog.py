@@ -94,3 +94,21 @@ def test_plain_xarray_concat_matches_the_catalog(small_wind_dir):
     eager = xr.concat([xr.open_dataset(p, decode_times=False)["p"] for p in paths], dim="field")
     with open_dataset(small_wind_dir) as ds:
         np.testing.assert_array_equal(ds["p"].isel(time=-1).values, eager.isel(time=-1).values)
+
+
+def test_the_committed_statistics_belong_to_the_committed_index():
+    # a new release must come with new statistics: the per-field maxima are the index's
+    from windswarm.config import PROJECT_ROOT
+
+    data = PROJECT_ROOT / "wind_data"
+    table = read_statistics(data / "statistics.csv")
+    index = read_index(data)
+    assert {str(int(r["id"])) for r in index} | {"train", "test", "all"} == set(table)
+    for row in index:
+        stats = table[str(int(row["id"]))]
+        assert stats["split"] == row["split"]
+        assert float(stats["speed_max"]) == pytest.approx(float(row["max_speed_m_s"]), abs=1e-4)
+    test_ids = [r for r in index if r["split"] == "test"]
+    assert float(table["test"]["speed_max"]) == pytest.approx(
+        max(float(r["max_speed_m_s"]) for r in test_ids), abs=1e-4
+    )
