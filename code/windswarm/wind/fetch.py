@@ -166,7 +166,7 @@ def fetch(
     dest = Path(dest)
     entries = manifest_entries(Path(manifest) if manifest else dest / SUMS_NAME, ids)
     dest.mkdir(parents=True, exist_ok=True)
-    logging.getLogger("pooch").setLevel(logging.WARNING)
+    pooch.get_logger().setLevel(logging.WARNING)  # our own lines say what was fetched
     done, started, fetched_bytes = [], time.perf_counter(), 0
     for number, (name, digest) in enumerate(entries.items(), 1):
         target = dest / name
