@@ -56,7 +56,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--config", default="config/default.yaml", help="profile YAML")
     p.add_argument("--data-dir", help="wind folder (default: the profile's wind_dir)")
     p.add_argument("--seed", type=int, default=0, help="training seed")
-    p.add_argument("--steps", type=int, default=6000, help="team-steps of training, count")
+    p.add_argument("--steps", type=int, default=9000, help="team-steps of training, count")
     p.add_argument("--num-envs", type=int, default=4, help="teams stepped together, count")
     p.add_argument("--train-fields", type=int, default=10, help="first train fields used, count")
     p.add_argument(
@@ -64,7 +64,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--random-steps", type=int, default=900, help="random-action team-steps")
     p.add_argument("--batch-size", type=int, default=256, help="robot-transitions per update")
-    p.add_argument("--updates-per-step", type=float, default=0.5, help="SAC updates per step")
+    p.add_argument("--updates-per-step", type=float, default=1.0, help="SAC updates per step")
     p.add_argument("--hidden", type=int, default=128, help="units of the two hidden layers")
     p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
     p.add_argument("--gamma", type=float, default=0.95, help="discount (the authors')")
