@@ -7,14 +7,17 @@
 Runs the protocol's episodes of one test field (the ``S`` starts of that field) with the
 shipped checkpoint and prints, for each case, the largest relative and absolute change of
 an episode's mean position error against the baseline (every episode alone, batch 1, the
-recorded field), and whether :func:`windswarm.evaluation.reference.within` accepts it:
+recorded field; one torch thread, as ``evaluation.num_threads`` fixes), and whether
+:func:`windswarm.evaluation.reference.within` accepts it:
 
 - ``batched``: the same episodes inside one batch of the protocol's size (BLAS blocking);
-- ``threads``: two torch threads instead of one;
 - ``wind 1e-6``: u and v plus Gaussian noise of 1e-6 m/s rms, the size of the
   other-hardware deviation measured on regenerated default fields (up to 9.5e-7 m/s at
   60 s, issue 9); with ``--hardware-file``, the regenerated file itself as well;
-- ``wind 1e-3``: 1e-3 m/s rms noise (a different flow at the sampling level): must be refused;
+- ``wind 1e-3``: 1e-3 m/s rms noise, 1000 times that: still accepted (measured 1.4e-5
+  relative), since an episode's error averages the wind over robots and steps; telling
+  flows apart is the wind fingerprint's job (``windswarm verify``), the reference
+  tolerance tells checkpoints, code and protocols apart;
 - ``other seed``: another training seed's checkpoint: must be refused.
 """
 
@@ -96,14 +99,6 @@ def main() -> None:
 
     cases = {"batched": lambda: run(controller, swarm, bank, seed, episodes, batched=True)}
 
-    def threads():
-        torch.set_num_threads(2)
-        try:
-            return run(controller, swarm, bank, seed, episodes)
-        finally:
-            torch.set_num_threads(1)
-
-    cases["threads"] = threads
     cases["wind 1e-6"] = lambda: run(controller, swarm, noisy(bank, 1e-6), seed, episodes)
     if args.hardware_file:
         other_bank = WindBank.from_files([args.hardware_file])

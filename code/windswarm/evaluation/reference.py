@@ -23,9 +23,13 @@ pipeline never rewrites it. Two commands:
 The tolerance (:data:`RTOL`, :data:`ATOL`) covers what legitimately moves a shipped
 checkpoint's numbers: wind fields regenerated on other hardware, which verify calls
 "equivalent" (not bit-identical), and the last bits of batched arithmetic. Measured with
-``code/benchmarks/reference_tolerance.py`` (docs/statistics.md): those move an episode's
-error by at most about 1e-6 relative; another training seed or a 1e-3 perturbation of
-the wind moves it by 1e-3 or more.
+``code/benchmarks/reference_tolerance.py`` on test field 6 and the shipped full model
+(docs/statistics.md): another batch size changed nothing; 1e-6 m/s of noise on the wind
+(the other-hardware deviation of a regenerated field) moved an episode's error by 1.4e-7
+relative; another training seed's checkpoint by 6.3e-2, and of the 3060 episode pairs of
+two different shipped checkpoints 1 falls within the tolerance. The tolerance tells
+checkpoints, code and protocols apart; telling wind fields apart is ``windswarm verify``'s
+job (1e-3 m/s of noise moves an episode's error by only 1.4e-5).
 """
 
 from __future__ import annotations
