@@ -54,7 +54,6 @@ if RECORDED_INDEX:
             nc=wind_files(),
             index=f"{WIND_DIR}/index.csv",
             sums=f"{WIND_DIR}/SHA256SUMS",
-            fingerprints=f"{WIND_DIR}/fingerprints.nc4",
         output:
             f"{RESULTS}/wind_index_checked.txt",
         log:
@@ -83,11 +82,12 @@ else:
 
 
 rule verify_wind:
-    # the whole folder: every field's level, plus extra files and an edited index
+    # the whole folder: every field's level, plus extra files and an edited index.
+    # fingerprints.nc4 (committed, or written by index_wind) is read by verify and pinned by
+    # SHA256SUMS; it is no declared input, so planning needs only the two manifests.
     input:
         wind_files(),
         index=f"{WIND_DIR}/index.csv",
-        fingerprints=f"{WIND_DIR}/fingerprints.nc4",
     output:
         f"{RESULTS}/wind_verified.txt",
     log:
@@ -108,7 +108,6 @@ rule verify_wind_field:
         nc=f"{WIND_DIR}/wind_{{id}}.nc",
         index=ancient(f"{WIND_DIR}/index.csv"),
         sums=ancient(f"{WIND_DIR}/SHA256SUMS"),
-        fingerprints=ancient(f"{WIND_DIR}/fingerprints.nc4"),
     output:
         f"{RESULTS}/verified/wind_{{id}}.ok",
     log:

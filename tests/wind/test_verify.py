@@ -114,7 +114,7 @@ def test_a_deleted_index_row_does_not_hide_its_file(wind_copy, capsys):
     path.write_bytes(path.read_bytes()[:5000])  # and the hidden file is damaged
     code, _, err = _verify(capsys, wind_copy)
     assert code == 1
-    assert f"{path}: extra file: not in {INDEX_NAME}" in err
+    assert f"{path}: extra file: not in {INDEX_NAME}; {SUMS_NAME} lists it, with other bytes" in err
     assert f"{path}: listed in {SUMS_NAME} but has no row in {INDEX_NAME}" in err
 
 

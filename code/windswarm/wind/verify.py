@@ -217,11 +217,10 @@ def _diagnose(check: FieldCheck, row, refs: _References, digest: str, record) ->
             return check
         try:
             comparison = _compare_flow(check, ds.load(), refs)
+            flow = f"; flow: {comparison.level}, {comparison.describe()}" if comparison else ""
         except (OSError, RuntimeError, ValueError) as exc:
-            comparison = None
-            check.fault(f"a frame cannot be read ({type(exc).__name__}: {exc})")
+            flow = f"; a frame cannot be read ({type(exc).__name__}: {exc})"
     hint = "" if record else " (no local record of a regeneration here)"
-    flow = f"; flow: {comparison.level}, {comparison.describe()}" if comparison else ""
     return check.fault(f"{altered}{hint}{flow}")
 
 
@@ -331,7 +330,10 @@ def verify_wind(data_dir: str | Path, ids: list[int] | None = None, deep: bool =
     if ids is None:
         for path in sorted(data_dir.glob("wind_*.nc")):
             if _file_id(path.name) not in rows:
-                listed = f"; {SUMS_NAME} lists it" if path.name in canonical else ""
+                listed = ""
+                if path.name in canonical:
+                    same = file_sha256(path) == canonical[path.name]
+                    listed = f"; {SUMS_NAME} lists it" + ("" if same else ", with other bytes")
                 report.problems.append(f"{path}: extra file: not in {INDEX_NAME}{listed}")
     refs = _References(data_dir, trusted.get(FINGERPRINT_NAME, False))
     checks = {}
