@@ -5,6 +5,9 @@
 #   snakemake --cores 2 figures/re_evolution.pdf              # one figure and what it needs
 
 
+report: "report/workflow.rst"
+
+
 include: "rules/common.smk"
 # ---- stages: wind -> swarm -> training -> evaluation -> figures
 include: "rules/wind.smk"
