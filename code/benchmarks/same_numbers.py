@@ -1,0 +1,129 @@
+"""Same seed, same numbers: tiny trainings with the old code and the new, compared bit for bit.
+
+    python code/benchmarks/same_numbers.py               # about 2 min on free cores
+
+Trains ``full`` and ``mlp_base`` (n = 25, k = 12) and ``residual_dob`` and ``full_prevcomp``
+(n = 9, k = 8) for 2 400 transitions of 8 environments (960 updates of 32, held-out
+evaluations every 960 transitions) on synthetic cellular winds, once with the code of
+``--old-commit`` (default 3642243, unpacked as in ``bench_sac.py``) and once with this
+checkout, each in its own process, and prints the SHA-256 of the five networks' weights
+and of the training curves (the timing columns left out). Exit status 1 if any differs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_sac import REPO, old_tree  # noqa: E402
+
+OLD_COMMIT = "3642243"
+CASES = (("full", 25, 12), ("mlp_base", 25, 12), ("residual_dob", 9, 8), ("full_prevcomp", 9, 8))
+
+
+def worker(root: str, out: str) -> dict[str, dict[str, str]]:
+    sys.path.insert(0, f"{root}/code")
+    import csv
+    import hashlib
+
+    import numpy as np
+    import torch
+
+    from windswarm.swarm.config import SwarmConfig
+    from windswarm.training.sac import SACConfig, train
+    from windswarm.wind.sampler import WindBank
+
+    torch.set_num_threads(1)
+
+    def bank(seed: int, nx: int = 16, frames: int = 9, t_end: float = 20.0) -> WindBank:
+        # divergence-free cellular flows plus a uniform drift (tests/training/conftest.py)
+        rs = np.random.default_rng(seed)
+        x = np.arange(nx) * 10.0 / nx
+        X, Y = np.meshgrid(x, x)
+        k = 2 * np.pi / 10.0
+        data = np.zeros((3, frames, 3, nx, nx), np.float32)
+        for f in range(3):
+            drift = rs.uniform(-3, 3, 2)
+            for t in range(frames):
+                px, py = rs.uniform(0, 2 * np.pi, 2)
+                u = 3 * np.sin(k * X + px) * np.cos(k * Y + py) + drift[0]
+                v = -3 * np.cos(k * X + px) * np.sin(k * Y + py) + drift[1]
+                data[f, t] = np.stack([u, v, 0.5 * 1.184 * (u**2 + v**2)])
+        return WindBank(data, t0=0.0, dt=t_end / (frames - 1), lx=10.0, ly=10.0)
+
+    banks = {"train": bank(0), "test": bank(1)}
+    result = {}
+    for model, n, k in CASES:
+        swarm = SwarmConfig(n=n, k=k, episode_steps=60)
+        cfg = SACConfig(
+            total_timesteps=2400,
+            num_envs=8,
+            learning_starts=480,
+            batch_size=32,
+            update_ratio=0.25,
+            log_every=480,
+            checkpoint_every=10**6,
+            eval_every=960,
+            eval_envs=2,
+            eval_split="test",
+        )
+        path = Path(out) / f"{model}.pt"
+        train(cfg, model, swarm, path, banks.get, path.with_suffix(".csv"), log=lambda m: None)
+        state = torch.load(path, weights_only=False)["state"]
+        h = hashlib.sha256()
+        for net in ("actor", "qf1", "qf2", "qf1_target", "qf2_target"):
+            for key, value in sorted(state[net].items()):
+                h.update(key.encode())
+                h.update(value.numpy().tobytes())
+        with path.with_suffix(".csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        keep = [c for c in rows[0] if c != "charts/sps" and "per_s" not in c]
+        curves = hashlib.sha256(repr([[r[c] for c in keep] for r in rows]).encode())
+        result[model] = {"weights": h.hexdigest()[:16], "curves": curves.hexdigest()[:16]}
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--worker", nargs=2, metavar=("ROOT", "OUT"), help=argparse.SUPPRESS)
+    p.add_argument("--old-commit", default=OLD_COMMIT, help="the commit to compare against")
+    args = p.parse_args(argv)
+    if args.worker:
+        print(json.dumps(worker(*args.worker)), flush=True)
+        return 0
+    import tempfile
+
+    digests = {}
+    for name, root in (("old", old_tree(args.old_commit)), ("new", REPO)):
+        out = tempfile.mkdtemp(prefix=f"same_numbers_{name}_")
+        res = subprocess.run(
+            [sys.executable, __file__, "--worker", str(root), out],
+            check=True,
+            capture_output=True,
+            text=True,
+            env={**os.environ, "PYTHONPATH": ""},
+        )
+        digests[name] = json.loads(res.stdout.strip().splitlines()[-1])
+    same = True
+    print(f"old: commit {args.old_commit}; new: {REPO}")
+    print(f"{'model':<14} {'old weights':>16} {'new weights':>16} {'old curves':>16} "
+          f"{'new curves':>16}  same")  # fmt: skip
+    for model, _, _ in CASES:
+        o, n = digests["old"][model], digests["new"][model]
+        ok = o == n
+        same &= ok
+        print(
+            f"{model:<14} {o['weights']:>16} {n['weights']:>16} {o['curves']:>16} "
+            f"{n['curves']:>16}  {'yes' if ok else 'NO'}"
+        )
+    print("identical" if same else "DIFFERENT")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
