@@ -136,7 +136,8 @@ def _verify_wind(data_dir: Path, args) -> int:
     ids = args.ids
     if args.split:
         try:
-            ids = sorted(set(split_ids(data_dir, args.split)) & set(ids or range(10**6)))
+            in_split = split_ids(data_dir, args.split)
+            ids = [i for i in in_split if ids is None or i in ids]
         except WindFileError as exc:
             print(exc, file=sys.stderr)
             print(f"verify: {data_dir}: cannot select split {args.split}", file=sys.stderr)

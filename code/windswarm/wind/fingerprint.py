@@ -11,16 +11,16 @@ keeps, in float32,
 - every second: the velocity averaged over 8 x 8 blocks of the domain (1.25 m blocks at
   10 m), both components.
 
-About 50 kB a field, 3 MB for the 60 default fields, in one netCDF-4 file
+About 39 kB a field, 2.3 MB for the 60 default fields, in one netCDF-4 file
 ``fingerprints.nc4`` beside ``index.csv``.
 
 :func:`deviation` compares a field with its reference fingerprint frame by frame, as a
 dimensionless number: the largest difference of a statistic divided by the reference
 standard deviation of that variable in that frame, and of a block velocity divided by the
 reference rms speed of that frame. :data:`TOLERANCE` bounds it; its value is measured in
-``docs/wind_verification.md`` (FFTW planned without SIMD codelets stays below 1e-6 over
-the 60 s window, a 1e-3 perturbation of the initial field is above 1e-3 from the first
-frame on).
+``docs/wind_verification.md`` (FFTW planned without SIMD codelets stays below 1.1e-7 over
+the 60 s window; a 1e-3 perturbation of the initial field, +1 % forcing and another seed
+are above 2e-2 at every frame).
 
 .. autosummary::
 
@@ -51,9 +51,9 @@ TOLERANCE = 1e-5
 """Largest accepted :func:`deviation` of an equivalent field (dimensionless, all frames).
 
 Measured (docs/wind_verification.md, default field 005, 60.5 s): other FFTW planning
-reaches 2e-7 at 60 s; a 1e-3 perturbation of the initial field, a 1 % change of the
-forcing rate and another seed all exceed 1e-3 at every frame. 1e-5 sits a factor >= 50
-above the first and >= 100 below the others."""
+(FFTW_UNALIGNED) reaches at most 1.1e-7 (at 54.1 s); a 1e-3 perturbation of the initial
+field, a 1 % change of the forcing rate and another seed are at least 2.1e-2 at every
+frame. 1e-5 sits a factor 90 above the first and 2000 below the others."""
 
 
 def fingerprint(ds: xr.Dataset) -> xr.Dataset:

@@ -194,7 +194,7 @@ def _diagnose(check: FieldCheck, row, refs: _References, digest: str, record) ->
     size, recorded = check.path.stat().st_size, int(expected["bytes"])
     altered = (
         f"wrong checksum: bytes altered after they were written (sha256 {digest[:12]}..., "
-        f"{source} says {expected['sha256'][:12]}...)"
+        f"{'its local record' if record else SUMS_NAME} says {expected['sha256'][:12]}...)"
     )
     try:
         ds = open_field(check.path)
