@@ -48,7 +48,7 @@ def regenerated_test_field(tmp_path_factory):
     wind = section(config, "wind", WindConfig)
     field_id = wind.test_ids()[0]
     data_dir = tmp_path_factory.mktemp("default_wind")
-    for name in ("index.csv", "SHA256SUMS"):
+    for name in ("index.csv", "SHA256SUMS", "fingerprints.nc4"):
         shutil.copy(PROJECT_ROOT / "wind_data" / name, data_dir / name)
     write_field(simulate_field(wind, field_id), wind, field_path(field_id, data_dir))
     return config, field_id, data_dir
