@@ -6,7 +6,7 @@ top to bottom like CleanRL's ``sac_continuous_action.py``: the config, then one 
 Each robot is an agent with a shared policy ``pi(a_i | s)`` and per-robot soft Q
 values ``Q_i(s, a)``; a replay sample is a whole team graph, the losses are means over
 robots and graphs. Where the paper is silent the values follow the authors' code
-(README fidelity table, "SAC" rows).
+(docs/fidelity.md, "SAC" row).
 """
 
 from __future__ import annotations
