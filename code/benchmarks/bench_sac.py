@@ -41,14 +41,12 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[2]
-OLD_COMMIT = "3642243"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from old_vs_new import OLD_COMMIT, REPO, Worker, old_tree  # noqa: E402
 
 
 def machine() -> dict[str, object]:
@@ -79,18 +77,6 @@ def machine() -> dict[str, object]:
 def peak_gflops(m: dict[str, object], threads: int) -> float:
     """Nominal fp32 peak of ``threads`` cores, GFLOP/s (2 FMA units per core assumed)."""
     return threads * m["ghz"] * m["lanes_fp32"] * (2 if m["fma"] else 1) * 2
-
-
-def old_tree(commit: str) -> Path:
-    """``code/`` of ``commit`` unpacked (once) into the temporary folder, via ``git archive``."""
-    root = Path(tempfile.gettempdir()) / f"windswarm_bench_{commit}"
-    if not (root / "code" / "windswarm").is_dir():
-        root.mkdir(parents=True, exist_ok=True)
-        archive = subprocess.run(
-            ["git", "-C", str(REPO), "archive", commit, "code"], check=True, capture_output=True
-        )
-        subprocess.run(["tar", "-x", "-C", str(root)], input=archive.stdout, check=True)
-    return root
 
 
 # ---------------------------------------------------------------- worker (one per code tree)
@@ -174,27 +160,6 @@ def worker(root: str) -> None:
         )
 
 
-class Worker:
-    def __init__(self, root: Path) -> None:
-        self.proc = subprocess.Popen(
-            [sys.executable, __file__, "--worker", str(root)],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-            env={**os.environ, "PYTHONPATH": ""},
-        )
-        self.module = json.loads(self.proc.stdout.readline())["ready"]
-
-    def ask(self, **req) -> dict:
-        self.proc.stdin.write(json.dumps(req) + "\n")
-        self.proc.stdin.flush()
-        return json.loads(self.proc.stdout.readline())
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait()
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--worker", metavar="ROOT", help=argparse.SUPPRESS)
@@ -224,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{platform.python_version()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}"
     )
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    old, new = Worker(old_tree(args.old_commit)), Worker(REPO)
+    old = Worker(__file__, str(old_tree(args.old_commit)))
+    new = Worker(__file__, str(REPO))
     print(f"old: commit {args.old_commit} ({old.module}); new: {new.module}")
     print(
         f"medians of {args.repeats} alternating repeats of {args.seconds:g} s; "

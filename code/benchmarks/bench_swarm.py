@@ -25,16 +25,14 @@ import json
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_sac import REPO, old_tree  # noqa: E402
+from old_vs_new import OLD_COMMIT, REPO, Worker, old_tree  # noqa: E402
 
 SIZES = ((1, 25), (64, 25), (16, 100))
-OLD_COMMIT = "3642243"
 
 
 def machine() -> str:
@@ -83,28 +81,6 @@ def worker(root: str, threads: int) -> None:
         print(json.dumps({"wall": robot_steps / wall, "cpu": robot_steps / cpu}), flush=True)
 
 
-class Worker:
-    def __init__(self, root: Path, threads: int) -> None:
-        self.proc = subprocess.Popen(
-            [sys.executable, __file__, "--worker", str(root), "--threads", str(threads)],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-            env={**os.environ, "PYTHONPATH": ""},
-        )
-        ready = json.loads(self.proc.stdout.readline())
-        self.module, self.torch = ready["ready"], ready["torch"]
-
-    def ask(self, **req) -> dict:
-        self.proc.stdin.write(json.dumps(req) + "\n")
-        self.proc.stdin.flush()
-        return json.loads(self.proc.stdout.readline())
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait()
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--worker", metavar="ROOT", help=argparse.SUPPRESS)
@@ -119,8 +95,11 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"machine: {machine()}, {args.threads} intra-op thread(s)")
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    old, new = Worker(old_tree(args.old_commit), args.threads), Worker(REPO, args.threads)
-    print(f"old: commit {args.old_commit} ({old.module}); new: {new.module}; torch {new.torch}")
+    threads = ("--threads", str(args.threads))
+    old = Worker(__file__, str(old_tree(args.old_commit)), *threads)
+    new = Worker(__file__, str(REPO), *threads)
+    torch_version = new.ready["torch"]
+    print(f"old: commit {args.old_commit} ({old.module}); new: {new.module}; torch {torch_version}")
     print(f"medians of {args.repeats} alternating repeats of {args.steps} steps; M robot-steps/s")
     print(
         f"{'E x n':>9} {'graph':>6}  {'old wall':>8} {'new wall':>8} {'ratio':>6}  "

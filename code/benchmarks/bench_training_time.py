@@ -29,9 +29,8 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_sac import REPO, old_tree  # noqa: E402
+from old_vs_new import OLD_COMMIT, REPO, old_tree  # noqa: E402
 
-OLD_COMMIT = "3642243"
 PARTS = {"random_step": 900, "policy_step": 4500, "update": 9002, "eval": 6}  # per model
 
 
@@ -40,10 +39,8 @@ def worker(root: str) -> dict[str, float]:
     sys.path[:0] = [f"{root}/code", f"{root}/code/benchmarks"]
     import time
 
-    import torch
-
-    sys.modules.pop("bench_sac", None)  # imported above from this checkout
     import bench_sac as bench  # the tree's own benchmark update
+    import torch
 
     from windswarm.agents.registry import architecture, build_actor
     from windswarm.swarm.config import SwarmConfig

@@ -20,9 +20,8 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_sac import REPO, old_tree  # noqa: E402
+from old_vs_new import OLD_COMMIT, REPO, old_tree  # noqa: E402
 
-OLD_COMMIT = "3642243"
 CASES = (("full", 25, 12), ("mlp_base", 25, 12), ("residual_dob", 9, 8), ("full_prevcomp", 9, 8))
 
 
