@@ -41,6 +41,18 @@ def atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def atomic_to_netcdf(ds, path: Path, encoding: dict) -> None:
+    """Write ``ds`` (an xarray.Dataset) as NetCDF-4 to a temporary file beside ``path``,
+    then rename it over ``path``; a failed write leaves neither a partial file nor ``path``
+    changed."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def read_sums(path: str | Path) -> dict[str, str]:
     """Relative path -> sha256 of a ``sha256sum`` manifest."""
     path = Path(path)

@@ -28,13 +28,12 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import os
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from windswarm.integrity import SUMS_NAME, atomic_write_text, file_sha256
+from windswarm.integrity import SUMS_NAME, atomic_to_netcdf, atomic_write_text, file_sha256
 from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
 from windswarm.wind.generate import FieldResult
 from windswarm.wind.release import provenance_attrs
@@ -147,12 +146,7 @@ def write_field(result: FieldResult, cfg: WindConfig, path: str | Path) -> Path:
     }  # fmt: skip
     encoding["reynolds_number"] = {"dtype": "float32", "_FillValue": None}
     encoding.update({name: {"_FillValue": None} for name in ("time", "time_s", "y", "x")})
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    atomic_to_netcdf(ds, path, encoding)
     return path
 
 

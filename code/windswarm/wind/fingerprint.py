@@ -34,12 +34,13 @@ are above 2e-2 at every frame).
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
+
+from windswarm.integrity import atomic_to_netcdf
 
 FINGERPRINT_NAME = "fingerprints.nc4"  # netCDF-4; not *.nc, which are the fields (git-ignored)
 STAT_VARIABLES = ("u", "v", "p", "vorticity")
@@ -121,12 +122,7 @@ def write_fingerprints(fingerprints: dict[int, xr.Dataset], path: str | Path) ->
         "tolerance": TOLERANCE,
     }
     encoding = {v: {"zlib": True, "complevel": 4} for v in ("mean", "std", "block_velocity")}
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        combined.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    atomic_to_netcdf(combined, path, encoding)
     return path
 
 
