@@ -15,6 +15,7 @@ include: "rules/swarm.smk"
 include: "rules/train.smk"
 include: "rules/evaluate.smk"
 include: "rules/figures.smk"
+include: "rules/studies.smk"
 
 
 rule all:

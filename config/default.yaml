@@ -51,6 +51,8 @@ evaluation:
   bootstrap_reps: 10000
 
 workflow:
+  # the studies of docs/studies.md (config/studies/*.yaml): their figures join `all`
+  studies: [conditions, budget]
   train_seeds: [0, 1, 2]
   extra_seeds: [0]
   sensitivity_seeds: [0]

@@ -35,6 +35,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("windswarm.training.commands:train", "train a SAC agent"),
     "plot-training-curves": ("windswarm.plots.training_curves:main", "figures/training_curves.pdf"),
     "evaluate": ("windswarm.evaluation.commands:evaluate", "frozen evaluation of a method"),
+    "study-profile": ("windswarm.studies.profiles:main", "the profile of one run of a study"),
     "export-results": (
         "windswarm.evaluation.commands:export_results",
         "compact per-episode results (runs/default/results/)",

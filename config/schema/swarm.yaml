@@ -116,6 +116,13 @@ properties:
       Disturbance-free prediction x_sim - paper (one Euler step, eq. sim) or substep
       (the simulator's own substeps, so calm air gives e = 0 exactly).
     default: paper
+  prediction_state:
+    type: string
+    enum: [measured, true_state]
+    description: >
+      State x_sim starts from - the previous measured state (the paper, what a robot has) or
+      the previous true state, true_state (code-as-run).
+    default: measured
   state_prev_compensation:
     type: boolean
     description: Append the previous compensation force (N) to s_i, 9 features instead of 7.
@@ -125,6 +132,11 @@ properties:
     enum: [l1, l2]
     description: Norm of the weighted displacement in the reward, l1 (paper) or l2 (code-as-run).
     default: l1
+  reward_scale:
+    type: number
+    exclusiveMinimum: 0
+    description: Factor of the reward, dimensionless (code-as-run 1000, with reward_norm l2).
+    default: 1.0
   reward_weights:
     type: array
     items:

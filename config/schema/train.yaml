@@ -108,6 +108,22 @@ properties:
       With |N_i| = k for every robot the two are the same function class (Theta2 scaled by
       1/k); the choice was measured on the validation fields (docs/statistics.md).
     default: mean
+  graph_layers:
+    type: integer
+    minimum: 1
+    description: Graph layers of the GCNN encoders, each 64 wide (paper 2; code-as-run 3).
+    default: 2
+  snapshots:
+    type: array
+    items:
+      type: integer
+      minimum: 1
+    description: >-
+      Transitions at which a complete copy <checkpoint>.step<N>.pt is kept (budget studies;
+      taken at the episode end that reaches N, so N should be a multiple of num_envs x
+      episode_steps). Nothing in a run depends on total_timesteps, so a snapshot is the
+      shorter run's checkpoint.
+    default: []
   normalize_obs:
     type: boolean
     description: >-

@@ -25,3 +25,12 @@ properties:
     items: {type: string, enum: [residual_dob, full_prevcomp, mlp_base_prevcomp]}
     description: Learned variants beyond the paper added to the ablation table and figure.
     default: [residual_dob, full_prevcomp, mlp_base_prevcomp]
+  studies:
+    type: array
+    items: {type: string, enum: [conditions, budget]}
+    uniqueItems: true
+    description: >-
+      Studies beyond the paper that `all` builds (config/studies/<study>.yaml, docs/studies.md):
+      conditions (ours to the authors' as-run conditions, factor by factor) and budget (error
+      against training budget).
+    default: []

@@ -111,7 +111,9 @@ def get_spec(name: str) -> ModelSpec:
     return MODELS[name]
 
 
-def architecture(name: str, obs_dim: int, aggregation: str = "sum") -> dict[str, Any]:
+def architecture(
+    name: str, obs_dim: int, aggregation: str = "sum", graph_layers: int | None = None
+) -> dict[str, Any]:
     """Everything that fixes the shapes and the function of a model's networks.
 
     Stored in each checkpoint and compared on load.
@@ -124,11 +126,18 @@ def architecture(name: str, obs_dim: int, aggregation: str = "sum") -> dict[str,
         The simulator's node feature width F (7, or 9 with the previous compensation).
     aggregation : {"sum", "mean"}
         Neighbour aggregation of the graph layers.
+    graph_layers : int, optional
+        Number of graph layers of a GCNN encoder, each as wide as the spec's last one
+        (the paper: 2 of 64; code-as-run: 3); None: the spec's own. MLP encoders ignore it.
     """
     spec = get_spec(name)
     arch = dataclasses.asdict(spec)
     del arch["label"]  # presentation, not architecture: checkpoints stay comparable
     arch["hidden"] = list(spec.hidden)
+    if graph_layers is not None and spec.encoder == "gcnn":
+        if graph_layers < 1:
+            raise ValueError(f"graph_layers = {graph_layers}: must be >= 1")
+        arch["hidden"] = [spec.hidden[-1]] * graph_layers
     arch.update(
         obs_dim=obs_dim + spec.extra_features,
         action_dim=ACTION_DIM,

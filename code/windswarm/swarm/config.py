@@ -27,6 +27,7 @@ TARGETS = ("station", "line", "circle")
 DRAG_UPDATES = ("step", "substep")
 PRESSURE_MODELS = ("static", "dynamic")
 PREDICTIONS = ("paper", "substep")
+PREDICTION_STATES = ("measured", "true_state")
 REWARD_NORMS = ("l1", "l2")
 
 # (position m, velocity m/s, pressure Pa) standard deviations of the sensor noise
@@ -97,10 +98,16 @@ class SwarmConfig:
     prediction: str = "paper"
     """Disturbance-free prediction x_sim: ``paper`` (one Euler step, eq. sim) or
     ``substep`` (the simulator's own substep scheme, so calm air gives e = 0 exactly)."""
+    prediction_state: str = "measured"
+    """State x_sim starts from: the previous ``measured`` state (what a robot has; the
+    paper) or the previous true state, ``true_state`` (code-as-run: e then holds only the
+    present step's sensor noise besides the disturbance)."""
     state_prev_compensation: bool = False
     """Append the previous compensation force (N) to s_i: 9 features instead of 7."""
     reward_norm: str = "l1"
     """Norm of the weighted displacement in the reward: ``l1`` (paper) or ``l2``."""
+    reward_scale: float = 1.0
+    """Factor of the reward, dimensionless (code-as-run: 1000 with ``l2``)."""
     reward_weights: tuple[float, float, float, float] = (1.0, 1.0, 10.0, 10.0)
     """beta, weights of e = (e_x, e_y, e_vx, e_vy), s^0 and s (per m and per m/s)."""
 
@@ -122,6 +129,7 @@ class SwarmConfig:
         _check_choice("drag_update", self.drag_update, DRAG_UPDATES)
         _check_choice("pressure_model", self.pressure_model, PRESSURE_MODELS)
         _check_choice("prediction", self.prediction, PREDICTIONS)
+        _check_choice("prediction_state", self.prediction_state, PREDICTION_STATES)
         _check_choice("reward_norm", self.reward_norm, REWARD_NORMS)
         # the registry lives with the controllers, which import this module
         from windswarm.swarm.controllers import check_controller_spec
@@ -132,7 +140,8 @@ class SwarmConfig:
         for name in ("k", "substeps", "episode_steps"):
             if getattr(self, name) < 1:
                 raise ValueError(f"swarm.{name} = {getattr(self, name)}: must be >= 1")
-        for name in ("spacing", "mass", "radius", "air_density", "dt", "force_bound_wind"):
+        positive = ("spacing", "mass", "radius", "air_density", "dt", "force_bound_wind")
+        for name in (*positive, "reward_scale"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"swarm.{name} = {getattr(self, name)}: must be > 0")
         nonnegative = ("target_speed", "target_radius", "drag_coefficient", "kp", "kd")

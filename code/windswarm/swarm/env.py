@@ -260,6 +260,7 @@ class SwarmEnv:
                 f"got {tuple(compensation.shape)}"
             )
         f_c = compensation.detach().to(self.position).clamp(-self.force_bound, self.force_bound)
+        true_prev = torch.cat([self.position, self.velocity], dim=-1)  # (E, n, 4) before the step
         try:
             u = self._u_tt + f_c  # (E, n, 2) N, held over the step
             if cfg.drag_update == "step":
@@ -285,7 +286,8 @@ class SwarmEnv:
                 f"environment {e}, robot {i}: the controller made them"
             ) from err
 
-        r_prev, v_prev = measured_prev[..., :2], measured_prev[..., 2:4]
+        start = measured_prev if cfg.prediction_state == "measured" else true_prev
+        r_prev, v_prev = start[..., :2], start[..., 2:4]
         r_sim = r_prev + cfg.dt * v_prev
         if self._b_pos is not None:
             r_sim = r_sim + self._b_pos * u_tt_prev
@@ -297,6 +299,8 @@ class SwarmEnv:
         norm = weighted[..., 0] + weighted[..., 1] + weighted[..., 2] + weighted[..., 3]
         if cfg.reward_norm == "l2":
             norm = torch.sqrt(norm)
+        if cfg.reward_scale != 1.0:
+            norm = cfg.reward_scale * norm
         r_err = self._r_d - self.position
         info = {
             "tracking": u_tt_prev,

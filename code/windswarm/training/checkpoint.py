@@ -371,10 +371,13 @@ UNTRAINED_KEYS = frozenset(
         "eval_every",
         "eval_envs",
         "eval_split",
+        "snapshots",
     }
 )
 # the value a key had in every run whose sidecar predates it
-RECORDED_BEFORE: dict[str, Any] = {"val_fields": 0}
+RECORDED_BEFORE: dict[str, Any] = {"val_fields": 0, "graph_layers": 2}
+# the same for the sidecar's swarm section
+SWARM_RECORDED_BEFORE: dict[str, Any] = {"prediction_state": "measured", "reward_scale": 1.0}
 
 
 def train_mismatch(

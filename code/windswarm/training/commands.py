@@ -142,7 +142,8 @@ def _stale(out: Path, train: dict, swarm: dict) -> list[str]:
     ckpt.load_checkpoint(out)
     sidecar = json.loads(ckpt.sidecar_path(out).read_text())
     problems = ckpt.train_mismatch(sidecar.get("train", {}), train)
-    a, b = json.loads(json.dumps(sidecar.get("swarm", {}))), json.loads(json.dumps(swarm))
+    a = {**ckpt.SWARM_RECORDED_BEFORE, **json.loads(json.dumps(sidecar.get("swarm", {})))}
+    b = json.loads(json.dumps(swarm))
     problems += [
         f"swarm.{k}: trained {a.get(k)!r}, now {b.get(k)!r}"
         for k in sorted(set(a) | set(b))

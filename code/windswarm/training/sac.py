@@ -83,6 +83,8 @@ class SACConfig:
     """Graph layers' neighbour term: mean (code-as-run; = sum with Theta2 / k) or sum (paper)."""
     normalize_obs: bool = True
     """Scale node inputs by mean/std fitted once on the random seed steps, then frozen."""
+    graph_layers: int = 2
+    """Graph layers of the GCNN encoders, 64 wide (paper: 2; code-as-run: 3)."""
 
     # Plumbing
     log_every: int = 20_000
@@ -97,8 +99,19 @@ class SACConfig:
     """Wind split of the held-out evaluation (curves only; never used for selection)."""
     val_fields: int = 5
     """Recorded train fields held out as the validation split (never trained on), count."""
+    snapshots: tuple[int, ...] = ()
+    """Transitions at which a complete copy ``<out>.step<N>.pt`` is kept (budget studies:
+    nothing in the run depends on total_timesteps, so a snapshot is the shorter run)."""
 
     def __post_init__(self) -> None:
+        self.snapshots = tuple(int(s) for s in self.snapshots)
+        bad = [s for s in self.snapshots if s < 1 or s > self.total_timesteps]
+        if bad:
+            raise ValueError(
+                f"train.snapshots: {bad} outside [1, total_timesteps = {self.total_timesteps}]"
+            )
+        if self.graph_layers < 1:
+            raise ValueError(f"train.graph_layers = {self.graph_layers}: must be >= 1")
         if self.aggregation not in AGGREGATIONS:
             raise ValueError(f"train.aggregation = {self.aggregation!r}: choose {AGGREGATIONS}")
         if self.eval_split not in ("train", "val", "test"):
@@ -321,6 +334,12 @@ def run_name(model: str, seed: int) -> str:
     return f"{model}__seed{seed}"
 
 
+def snapshot_path(out: str | Path, step: int) -> Path:
+    """Where a run writing ``out`` keeps its snapshot at ``step`` transitions."""
+    out = Path(out)
+    return out.with_name(f"{out.stem}.step{step}{out.suffix}")
+
+
 def train(
     cfg: SACConfig,
     model: str,
@@ -362,7 +381,7 @@ def train(
     envs = make_envs(0)
 
     # ALGO LOGIC: networks, optimisers, temperature
-    arch = architecture(model, envs.obs_dim, cfg.aggregation)
+    arch = architecture(model, envs.obs_dim, cfg.aggregation, cfg.graph_layers)
     learner = SACLearner.build(arch, cfg, device)
     actor, log_alpha = learner.actor, learner.log_alpha
     nets, optimizers = learner.nets, learner.optimizers
@@ -503,6 +522,9 @@ def train(
             curve_writer.write(c["global_step"], c["episodes"], row)
             progress.line(c["global_step"], c["episodes"], row)
             row = {key: value for key, value in row.items() if key.startswith("losses/")}
+        if done and c["global_step"] in cfg.snapshots and c["global_step"] < cfg.total_timesteps:
+            save(snapshot_path(out, c["global_step"]), complete=True)
+            log(f"kept snapshot {snapshot_path(out, c['global_step'])}")
         if done and c["global_step"] < cfg.total_timesteps:
             if c["global_step"] - c["last_save"] >= cfg.checkpoint_every:
                 c["last_save"] = c["global_step"]

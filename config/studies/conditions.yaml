@@ -1,0 +1,55 @@
+# Conditions study (docs/studies.md): from our default conditions to the authors' as-run
+# ones, one factor at a time, then all of them together. Each condition is the base profile
+# with the listed dotted keys changed; the values are docs/fidelity.md's. The base is the
+# profile the workflow runs under (config/default.yaml for `snakemake --cores 2 all`).
+seeds: [0]
+models: [full, mlp_base]
+controllers: [tracking, observer]
+conditions:
+  ours:
+    label: ours (default)
+    set: {}
+  noise:
+    label: sensor noise 0.1 m, 0.1 m/s, 1 Pa
+    set: {swarm.noise_position: 0.1, swarm.noise_velocity: 0.1, swarm.noise_pressure: 1.0}
+  pressure:
+    label: dynamic pressure sensed
+    set: {swarm.pressure_model: dynamic}
+  reward:
+    label: reward -1000 |e|_2
+    set: {swarm.reward_norm: l2, swarm.reward_scale: 1000.0}
+  sum:
+    label: sum aggregation (paper text)
+    set: {train.aggregation: sum}
+    models: [full]  # the MLPs have no neighbour term
+  layers:
+    label: 3 graph layers
+    set: {train.graph_layers: 3}
+    models: [full]
+  entropy:
+    label: target entropy -13
+    set: {train.target_entropy: -13.0}
+  batch:
+    label: batch 204 (1024 // sqrt(n))
+    set: {train.batch_size: null}
+  x_sim:
+    label: x_sim from the true state
+    set: {swarm.prediction_state: true_state}
+  interior:
+    label: 9 interior robots scored
+    set: {}
+    robots: interior  # the ours evaluations, scored on the interior robots only
+  as_run:
+    label: all as-run factors together
+    set:
+      swarm.noise_position: 0.1
+      swarm.noise_velocity: 0.1
+      swarm.noise_pressure: 1.0
+      swarm.pressure_model: dynamic
+      swarm.reward_norm: l2
+      swarm.reward_scale: 1000.0
+      train.graph_layers: 3
+      train.target_entropy: -13.0
+      train.batch_size: null
+      swarm.prediction_state: true_state
+    robots: interior

@@ -1,0 +1,225 @@
+# ---- studies: conditions (ours -> the authors' as-run, one factor at a time) and budget
+#
+# Each run of a study is a profile (windswarm study-profile: the running profile with the
+# study's keys changed) that the usual train and evaluate commands run. Checkpoints that
+# exist (shipped ones) are not retrained, as in rules/train.smk.
+from windswarm.studies.profiles import load_study
+
+STUDIES = list(WORKFLOW["studies"])
+COND = load_study("config/studies/conditions.yaml")
+BUDGET = load_study("config/studies/budget.yaml")
+COND_DIR = f"{RESULTS}/studies/conditions"
+BUDGET_DIR = f"{RESULTS}/studies/budget"
+
+
+wildcard_constraints:
+    condition="|".join(COND["conditions"]),
+
+
+def _changes(condition):
+    return COND["conditions"][condition].get("set", {})
+
+
+def condition_models(condition):
+    return COND["conditions"][condition].get("models", COND["models"])
+
+
+def condition_result(condition, method, seed=None):
+    """Evaluation record of ``method`` under ``condition``.
+
+    A condition that changes nothing, or nothing ``method`` depends on, reuses the main
+    pipeline's record: a model it does not apply to, or a controller under a condition that
+    changes only training keys.
+    """
+    changes = _changes(condition)
+    if seed is None:  # a classical controller: the simulator and the protocol only
+        if not any(k.split(".")[0] in ("swarm", "evaluation") for k in changes):
+            return f"{RESULTS}/eval/classical/{method}.nc"
+        return f"{COND_DIR}/{condition}/eval/classical/{method}.nc"
+    if not changes or method not in condition_models(condition):
+        return f"{RESULTS}/eval/{method}/seed{seed}.nc"
+    return f"{COND_DIR}/{condition}/eval/{method}/seed{seed}.nc"
+
+
+def conditions_results():
+    return sorted(
+        {
+            condition_result(c, m, s)
+            for c in COND["conditions"]
+            for m in COND["models"]
+            for s in COND["seeds"]
+        }
+        | {condition_result(c, m) for c in COND["conditions"] for m in COND["controllers"]}
+    )
+
+
+rule study_profile_condition:
+    input:
+        base=PROFILE,
+        study="config/studies/conditions.yaml",
+    output:
+        f"{COND_DIR}/{{condition}}/profile.yaml",
+    shell:
+        "windswarm study-profile --base {input.base} --study {input.study}"
+        " --condition {wildcards.condition} --out {output} > /dev/null"
+
+
+rule train_condition:
+    input:
+        training_inputs(f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt"),
+        profile=f"{COND_DIR}/{{condition}}/profile.yaml",
+    output:
+        pt=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
+        sidecar=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.json",
+        curves=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.curves.csv",
+    log:
+        f"{RESULTS}/logs/train_condition/{{condition}}__{{model}}__seed{{seed}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/train_condition/{{condition}}__{{model}}__seed{{seed}}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=120,
+    shell:
+        "windswarm train --config {input.profile} --model {wildcards.model}"
+        " --seed {wildcards.seed} --out {output.pt} --curves {output.curves} --threads {threads}"
+        " > {log} 2>&1"
+
+
+rule evaluate_condition:
+    input:
+        eval_winds(),
+        profile=f"{COND_DIR}/{{condition}}/profile.yaml",
+        ckpt=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
+    output:
+        nc=f"{COND_DIR}/{{condition}}/eval/{{model}}/seed{{seed}}.nc",
+    log:
+        f"{RESULTS}/logs/evaluate_condition/{{condition}}__{{model}}__seed{{seed}}.log",
+    shell:
+        "windswarm evaluate --config {input.profile} --method {wildcards.model}"
+        " --checkpoint {input.ckpt} --out {output.nc} > {log} 2>&1"
+
+
+rule evaluate_condition_classical:
+    input:
+        eval_winds(),
+        profile=f"{COND_DIR}/{{condition}}/profile.yaml",
+    output:
+        nc=f"{COND_DIR}/{{condition}}/eval/classical/{{controller}}.nc",
+    log:
+        f"{RESULTS}/logs/evaluate_condition/{{condition}}__{{controller}}.log",
+    shell:
+        "windswarm evaluate --config {input.profile} --method {wildcards.controller}"
+        " --out {output.nc} > {log} 2>&1"
+
+
+def validation_winds():
+    # the validation fields are train fields drawn at run time (train.val_fields)
+    return [ancient(f"{WIND_DIR}/index.csv")] + verified_winds(TRAIN_IDS)
+
+
+# ---- budget: one run per model and seed to its largest multiple, snapshots on the way
+BUDGET_STEPS = int(config["train"]["total_timesteps"])
+
+
+def budget_multiples(model):
+    top = BUDGET["runs"][model]["up_to"]
+    return [m for m in BUDGET["multiples"] if m <= top]
+
+
+def budget_checkpoint(model, seed, multiple):
+    """The run's final checkpoint at its top multiple, a snapshot below it."""
+    stem = f"{CKPT}/budget/{model}/seed{seed}"
+    if multiple == BUDGET["runs"][model]["up_to"]:
+        return f"{stem}.pt"
+    return f"{stem}.step{multiple * BUDGET_STEPS}.pt"
+
+
+def budget_results():
+    results = [
+        f"{BUDGET_DIR}/eval/{m}/x{x}/seed{s}.nc"
+        for m, run in BUDGET["runs"].items()
+        for s in run["seeds"]
+        for x in budget_multiples(m)
+    ]
+    classical = [f"{BUDGET_DIR}/eval/classical/{c}.nc" for c in BUDGET["controllers"]]
+    return results + classical
+
+
+rule study_profile_budget:
+    input:
+        base=PROFILE,
+        study="config/studies/budget.yaml",
+    output:
+        f"{BUDGET_DIR}/{{model}}/profile.yaml",
+    shell:
+        "windswarm study-profile --base {input.base} --study {input.study}"
+        " --model {wildcards.model} --out {output} > /dev/null"
+
+
+for _model, _run in BUDGET["runs"].items():
+    # one rule per model: its snapshots are outputs, and their number is the model's
+
+    rule:
+        name:
+            f"train_budget_{_model}"
+        input:
+            training_inputs(f"{CKPT}/budget/{_model}/seed{{seed}}.pt"),
+            profile=f"{BUDGET_DIR}/{_model}/profile.yaml",
+        output:
+            pt=f"{CKPT}/budget/{_model}/seed{{seed}}.pt",
+            snapshots=[
+                f"{CKPT}/budget/{_model}/seed{{seed}}.step{m * BUDGET_STEPS}.pt"
+                for m in budget_multiples(_model)[:-1]
+            ],
+            curves=f"{CKPT}/budget/{_model}/seed{{seed}}.curves.csv",
+        log:
+            f"{RESULTS}/logs/train_budget/{_model}__seed{{seed}}.log",
+        benchmark:
+            f"{RESULTS}/benchmarks/train_budget/{_model}__seed{{seed}}.tsv"
+        threads: 1
+        resources:
+            mem_mb=6000,
+            runtime=24 * 60,
+        params:
+            model=_model,
+        shell:
+            "windswarm train --config {input.profile} --model {params.model}"
+            " --seed {wildcards.seed} --out {output.pt} --curves {output.curves}"
+            " --threads {threads} > {log} 2>&1"
+
+
+rule evaluate_budget:
+    input:
+        validation_winds(),
+        profile=f"{BUDGET_DIR}/{{model}}/profile.yaml",
+        ckpt=lambda w: budget_checkpoint(w.model, w.seed, int(w.multiple)),
+    output:
+        nc=f"{BUDGET_DIR}/eval/{{model}}/x{{multiple}}/seed{{seed}}.nc",
+    log:
+        f"{RESULTS}/logs/evaluate_budget/{{model}}__x{{multiple}}__seed{{seed}}.log",
+    wildcard_constraints:
+        multiple=r"\d+",
+    shell:
+        "windswarm evaluate --config {input.profile} --method {wildcards.model}"
+        " --checkpoint {input.ckpt} --name x{wildcards.multiple} --out {output.nc} > {log} 2>&1"
+
+
+rule evaluate_budget_classical:
+    input:
+        validation_winds(),
+        profile=f"{BUDGET_DIR}/{next(iter(BUDGET['runs']))}/profile.yaml",
+    output:
+        nc=f"{BUDGET_DIR}/eval/classical/{{controller}}.nc",
+    log:
+        f"{RESULTS}/logs/evaluate_budget/{{controller}}.log",
+    shell:
+        "windswarm evaluate --config {input.profile} --method {wildcards.controller}"
+        " --out {output.nc} > {log} 2>&1"
+
+
+rule study_runs:
+    # every evaluation record the studies' tables read
+    input:
+        conditions_results() if "conditions" in STUDIES else [],
+        budget_results() if "budget" in STUDIES else [],
