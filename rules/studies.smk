@@ -49,7 +49,11 @@ def conditions_results():
             for m in COND["models"]
             for s in COND["seeds"]
         }
-        | {condition_result(c, m) for c in COND["conditions"] for m in COND["controllers"]}
+        | {
+            condition_result(c, m)
+            for c in COND["conditions"]
+            for m in COND["controllers"]
+        }
     )
 
 
