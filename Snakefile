@@ -22,3 +22,4 @@ rule all:
     default_target: True
     input:
         get_final_output(),
+        studies_output(),

@@ -44,6 +44,9 @@ evaluation:
   n_values: [9, 16]
 
 workflow:
+  # the conditions study at smoke size (CI runs its rules); the budget study's validation
+  # split needs the default profile's 50 train fields
+  studies: [conditions]
   train_seeds: [0, 1]
   extra_seeds: [0]
   sensitivity_seeds: [0]

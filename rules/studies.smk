@@ -222,6 +222,132 @@ rule evaluate_budget_classical:
         " --out {output.nc} > {log} 2>&1"
 
 
+def conditions_records():
+    learned = [
+        (c, m, condition_result(c, m, s))
+        for c in COND["conditions"]
+        for m in COND["models"]
+        for s in COND["seeds"]
+    ]
+    classical = [
+        (c, m, condition_result(c, m))
+        for c in COND["conditions"]
+        for m in COND["controllers"]
+    ]
+    return [f"{c}:{m}:{path}" for c, m, path in learned + classical]
+
+
+def budget_records():
+    learned = [
+        f"{m}:{x}:{BUDGET_DIR}/eval/{m}/x{x}/seed{s}.nc"
+        for m, run in BUDGET["runs"].items()
+        for s in run["seeds"]
+        for x in budget_multiples(m)
+    ]
+    classical = [
+        f"{c}:0:{BUDGET_DIR}/eval/classical/{c}.nc" for c in BUDGET["controllers"]
+    ]
+    return learned + classical
+
+
+rule make_conditions_table:
+    input:
+        conditions_results(),
+        study="config/studies/conditions.yaml",
+    output:
+        md=report(
+            "figures/conditions_table.md",
+            caption="../report/conditions.rst",
+            category="5 Beyond the paper",
+            subcategory="conditions study",
+            labels={"result": "conditions table (Markdown)", "paper": "-"},
+        ),
+        csv=report(
+            "figures/conditions_table.csv",
+            caption="../report/conditions.rst",
+            category="5 Beyond the paper",
+            subcategory="conditions study",
+            labels={"result": "conditions table (CSV)", "paper": "-"},
+        ),
+    log:
+        f"{RESULTS}/logs/make_conditions_table.log",
+    params:
+        records=conditions_records(),
+    shell:
+        "windswarm conditions-table --study {input.study} --record {params.records}"
+        " --out figures/conditions_table > {log} 2>&1"
+
+
+rule plot_conditions:
+    input:
+        "figures/conditions_table.csv",
+    output:
+        report(
+            "figures/conditions.pdf",
+            caption="../report/conditions.rst",
+            category="5 Beyond the paper",
+            subcategory="conditions study",
+            labels={"result": "conditions study", "paper": "-"},
+        ),
+    log:
+        f"{RESULTS}/logs/plot_conditions.log",
+    shell:
+        "windswarm plot-conditions --table {input} --out {output} > {log} 2>&1"
+
+
+rule make_budget_table:
+    input:
+        budget_results(),
+    output:
+        md=report(
+            "figures/budget_table.md",
+            caption="../report/budget.rst",
+            category="5 Beyond the paper",
+            subcategory="budget study",
+            labels={"result": "budget table (Markdown)", "paper": "-"},
+        ),
+        csv=report(
+            "figures/budget_table.csv",
+            caption="../report/budget.rst",
+            category="5 Beyond the paper",
+            subcategory="budget study",
+            labels={"result": "budget table (CSV)", "paper": "-"},
+        ),
+    log:
+        f"{RESULTS}/logs/make_budget_table.log",
+    params:
+        records=budget_records(),
+    shell:
+        "windswarm budget-table --record {params.records} --out figures/budget_table"
+        " > {log} 2>&1"
+
+
+rule plot_budget:
+    input:
+        "figures/budget_table.csv",
+    output:
+        report(
+            "figures/budget.pdf",
+            caption="../report/budget.rst",
+            category="5 Beyond the paper",
+            subcategory="budget study",
+            labels={"result": "budget study", "paper": "-"},
+        ),
+    log:
+        f"{RESULTS}/logs/plot_budget.log",
+    shell:
+        "windswarm plot-budget --table {input} --out {output} > {log} 2>&1"
+
+
+def studies_output():
+    """The studies' figures and tables that `all` builds (workflow.studies)."""
+    out = {
+        "conditions": ["figures/conditions.pdf", "figures/conditions_table.md"],
+        "budget": ["figures/budget.pdf", "figures/budget_table.md"],
+    }
+    return [path for study in STUDIES for path in out[study]]
+
+
 rule study_runs:
     # every evaluation record the studies' tables read
     input:

@@ -36,6 +36,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "plot-training-curves": ("windswarm.plots.training_curves:main", "figures/training_curves.pdf"),
     "evaluate": ("windswarm.evaluation.commands:evaluate", "frozen evaluation of a method"),
     "study-profile": ("windswarm.studies.profiles:main", "the profile of one run of a study"),
+    "conditions-table": ("windswarm.studies.conditions:main", "figures/conditions_table.*"),
+    "plot-conditions": ("windswarm.plots.conditions:main", "figures/conditions.pdf"),
+    "budget-table": ("windswarm.studies.budget:main", "figures/budget_table.*"),
+    "plot-budget": ("windswarm.plots.budget:main", "figures/budget.pdf"),
     "export-results": (
         "windswarm.evaluation.commands:export_results",
         "compact per-episode results (runs/default/results/)",
@@ -150,6 +154,40 @@ DETAILS: dict[str, tuple[str, str]] = {
         "colour per method, mean and range over seeds.",
         "windswarm plot-training-curves --curves checkpoints/*/seed*.curves.csv "
         "--out figures/training_curves.pdf",
+    ),
+    "study-profile": (
+        "Write the complete profile of one run of a study (config/studies/*.yaml): the base "
+        "profile with the study's dotted keys changed, validated by the profile schema, so "
+        "that train and evaluate run it unchanged. A condition that changes nothing keeps "
+        "the base's checkpoints; a budget run gets train.snapshots at each smaller multiple.",
+        "windswarm study-profile --base config/default.yaml --study "
+        "config/studies/conditions.yaml --condition noise --out /tmp/noise.yaml",
+    ),
+    "conditions-table": (
+        "The conditions study's table: per condition, the error of the full model, the Base "
+        "MLP, tracking only and the observer (mean of the instants 10, ..., 60 s; 95 % "
+        "interval over the test fields) and each learned model's ratio to tracking only "
+        "(bootstrap paired over the fields). Writes STEM.md and STEM.csv.",
+        "windswarm conditions-table --study config/studies/conditions.yaml --record "
+        "ours:full:results/eval/full/seed0.nc ... --out figures/conditions_table",
+    ),
+    "plot-conditions": (
+        "figures/conditions.pdf from figures/conditions_table.csv: ratios to tracking only "
+        "per condition with the paper's marked, and every method's error.",
+        "windswarm plot-conditions --table figures/conditions_table.csv "
+        "--out figures/conditions.pdf",
+    ),
+    "budget-table": (
+        "The budget study's table: error and ratio to tracking only on the validation fields "
+        "after each multiple of the default budget, with the updates read from each "
+        "checkpoint's sidecar. Writes STEM.md and STEM.csv.",
+        "windswarm budget-table --record full:1:results/studies/budget/eval/full/x1/seed0.nc "
+        "tracking:0:results/studies/budget/eval/classical/tracking.nc --out figures/budget_table",
+    ),
+    "plot-budget": (
+        "figures/budget.pdf from figures/budget_table.csv: validation error and ratio to "
+        "tracking only against SAC updates (log axis), the paper's 5e6 updates marked.",
+        "windswarm plot-budget --table figures/budget_table.csv --out figures/budget.pdf",
     ),
     "evaluate": (
         "Run the frozen evaluation protocol on one method and write its per-step, per-robot "

@@ -106,3 +106,12 @@ def test_mlps_do_not_depend_on_neighbours(model):
         _outputs("no_relpos", other_neighbors, other_rel),
     )
     assert not torch.allclose(*gc)
+
+
+def test_graph_layers_stack_the_gcnn_and_leave_the_mlp_alone():
+    three = architecture("full", 7, "mean", graph_layers=3)
+    assert three["hidden"] == [64, 64, 64]
+    assert len(build_actor(three).encoder.layers) == 3
+    assert architecture("mlp_base", 7, "mean", graph_layers=3) == architecture("mlp_base", 7)
+    with pytest.raises(ValueError, match="graph_layers = 0"):
+        architecture("full", 7, graph_layers=0)

@@ -238,3 +238,39 @@ def test_nan_compensation_is_blamed_on_the_controller_not_the_wind():
     with pytest.raises(FloatingPointError, match=r"compensation force has 1 non-finite value\(s\), "
                        r"first at environment 1, robot 3: the controller made them"):  # fmt: skip
         env.step(force)
+
+
+def test_reward_scale_multiplies_the_reward():
+    base = SwarmConfig(reward_norm="l2").with_noise("code")
+    runs = []
+    for scale in (1.0, 1000.0):
+        env = SwarmEnv(dataclasses.replace(base, reward_scale=scale), varying_bank(), 2, seed=5)
+        env.reset()
+        runs.append([env.step(torch.zeros(2, 25, 2))[1] for _ in range(3)])
+    for one, scaled in zip(*runs, strict=True):
+        torch.testing.assert_close(scaled, 1000.0 * one, rtol=1e-6, atol=0)
+
+
+def test_x_sim_from_the_true_state_leaves_only_the_present_noise_in_calm_air():
+    # calm air, no compensation and the substep prediction: x_sim from the previous true state
+    # is the present true state exactly, so e = true - measured = minus this step's noise;
+    # from the previous measured state e carries last step's noise too (about sqrt(2) larger)
+    noisy = dataclasses.replace(SwarmConfig(prediction="substep"), noise_position=0.01)
+    noisy = dataclasses.replace(noisy, noise_velocity=0.02)
+    stds = {}
+    for state in ("true_state", "measured"):
+        cfg = dataclasses.replace(noisy, prediction_state=state)
+        env = SwarmEnv(cfg, uniform_bank(0, 0), 4, seed=3)
+        env.reset()
+        es = []
+        for _ in range(20):
+            obs, _, _, _ = env.step(torch.zeros(4, 25, 2))
+            e = obs.features[..., :4].double()
+            if state == "true_state":
+                true = torch.cat([env.position, env.velocity], dim=-1)
+                torch.testing.assert_close(e, true - env._measured[..., :4], atol=1e-6, rtol=0)
+            es.append(e)
+        stds[state] = torch.stack(es).std(dim=(0, 1, 2))
+    torch.testing.assert_close(stds["true_state"][:2], torch.full((2,), 0.01, dtype=torch.float64),
+                               rtol=0.1, atol=0)  # fmt: skip
+    assert (stds["measured"][:2] > 1.2 * stds["true_state"][:2]).all()
