@@ -59,9 +59,7 @@ conditions:
 """
 
 
-def test_conditions_table_ratio_is_the_ratio_of_the_means_with_its_interval(
-    tmp_path, eval_files
-):
+def test_conditions_table_ratio_is_the_ratio_of_the_means_with_its_interval(tmp_path, eval_files):
     study = _study(tmp_path, STUDY)
     records = {}
     for cond in ("ours", "interior"):

@@ -14,7 +14,9 @@ def _weights(path):
     return {k: v for k, v in state["state"].items() if k in ("actor", "qf1", "qf2")}
 
 
-def test_a_snapshot_has_the_weights_of_the_run_that_stops_there(tmp_path, winds, swarm_cfg, sac_cfg):
+def test_a_snapshot_has_the_weights_of_the_run_that_stops_there(
+    tmp_path, winds, swarm_cfg, sac_cfg
+):
     quiet = lambda m: None  # noqa: E731
     short = replace(sac_cfg, total_timesteps=640, checkpoint_every=320, eval_every=0)
     long = replace(short, total_timesteps=1280, snapshots=(640,))
