@@ -65,7 +65,8 @@ rule check_reference:
     # the tolerance of windswarm.evaluation.reference; warns (report + log line), never
     # rewrites the reference (read by the command, not an input: no rule may rebuild it)
     input:
-        evals=learned_results(PAPER_LEARNED + BEYOND),
+        evals=lambda w: learned_results(PAPER_LEARNED + BEYOND)
+        + study_learned_results(),
     output:
         report=f"{RESULTS}/reference_check.md",
     log:
@@ -81,8 +82,9 @@ rule first_reference:
     # a checkpoint folder without a reference (a fresh smoke run) gets its first one; a
     # committed reference is only replaced by the explicit new_reference target
     input:
-        ckpts=all_checkpoints(),
-        evals=learned_results(PAPER_LEARNED + BEYOND),
+        ckpts=lambda w: all_checkpoints() + study_checkpoints(),
+        evals=lambda w: learned_results(PAPER_LEARNED + BEYOND)
+        + study_learned_results(),
     output:
         sums=f"{CKPT}/SHA256SUMS",
         reference=f"{CKPT}/reference_eval.json",
@@ -99,8 +101,9 @@ rule new_reference:
     # explicit only (snakemake --cores 2 new_reference): replace the committed
     # reference_eval.json and SHA256SUMS with the fresh evaluations
     input:
-        ckpts=all_checkpoints(),
-        evals=learned_results(PAPER_LEARNED + BEYOND),
+        ckpts=lambda w: all_checkpoints() + study_checkpoints(),
+        evals=lambda w: learned_results(PAPER_LEARNED + BEYOND)
+        + study_learned_results(),
     log:
         f"{RESULTS}/logs/new_reference.log",
     params:

@@ -6,8 +6,17 @@
 from windswarm.studies.profiles import load_study
 
 STUDIES = list(WORKFLOW["studies"])
-COND = load_study("config/studies/conditions.yaml")
-BUDGET = load_study("config/studies/budget.yaml")
+
+
+def study_file(name):
+    path = CONFIG_DIR / "studies" / f"{name}.yaml"
+    return str(
+        path.relative_to(Path.cwd()) if path.is_relative_to(Path.cwd()) else path
+    )
+
+
+COND = load_study(study_file("conditions"))
+BUDGET = load_study(study_file("budget"))
 COND_DIR = f"{RESULTS}/studies/conditions"
 BUDGET_DIR = f"{RESULTS}/studies/budget"
 
@@ -60,7 +69,7 @@ def conditions_results():
 rule study_profile_condition:
     input:
         base=PROFILE,
-        study="config/studies/conditions.yaml",
+        study=study_file("conditions"),
     output:
         f"{COND_DIR}/{{condition}}/profile.yaml",
     shell:
@@ -153,7 +162,7 @@ def budget_results():
 rule study_profile_budget:
     input:
         base=PROFILE,
-        study="config/studies/budget.yaml",
+        study=study_file("budget"),
     output:
         f"{BUDGET_DIR}/{{model}}/profile.yaml",
     shell:
@@ -253,7 +262,7 @@ def budget_records():
 rule make_conditions_table:
     input:
         conditions_results(),
-        study="config/studies/conditions.yaml",
+        study=study_file("conditions"),
     output:
         md=report(
             "figures/conditions_table.md",
@@ -337,6 +346,37 @@ rule plot_budget:
         f"{RESULTS}/logs/plot_budget.log",
     shell:
         "windswarm plot-budget --table {input} --out {output} > {log} 2>&1"
+
+
+def study_learned_results():
+    """Evaluations of the studies' own checkpoints (the committed reference covers them)."""
+    out = []
+    if "conditions" in STUDIES:
+        out += [r for r in conditions_results() if r.startswith(f"{COND_DIR}/")]
+    if "budget" in STUDIES:
+        out += [r for r in budget_results() if "/classical/" not in r]
+    return sorted(set(r for r in out if "/classical/" not in r))
+
+
+def study_checkpoints():
+    """The studies' checkpoints, snapshots included."""
+    out = []
+    if "conditions" in STUDIES:
+        out += [
+            f"{CKPT}/conditions/{c}/{m}/seed{s}.pt"
+            for c in COND["conditions"]
+            if _changes(c)
+            for m in condition_models(c)
+            for s in COND["seeds"]
+        ]
+    if "budget" in STUDIES:
+        out += [
+            budget_checkpoint(m, s, x)
+            for m, run in BUDGET["runs"].items()
+            for s in run["seeds"]
+            for x in budget_multiples(m)
+        ]
+    return out
 
 
 def studies_output():

@@ -54,3 +54,22 @@ def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):
     assert jobs.get("generate_wind") == jobs.get("verify_wind_field") == len(wind.test_ids())
     assert "train_agent" not in jobs and "check_wind_index" not in jobs
     assert jobs["evaluate_agent"] == 18
+
+
+def test_conditions_figure_trains_each_condition_and_reuses_the_default_models(workdir):
+    jobs = plan(workdir, "figures/conditions.pdf")
+    # 7 factors x 2 models + 2 graph-only factors x the full model; 'ours' and 'interior'
+    # are the default models (train_agent), whose records every unaffected method reuses
+    assert jobs["train_condition"] == jobs["evaluate_condition"] == 16
+    assert jobs["train_agent"] == jobs["evaluate_agent"] == 2
+    assert jobs["evaluate_classical"] == 2  # tracking only and the observer, as in the default
+    assert jobs["evaluate_condition_classical"] == 2 * 5  # the 5 conditions with a new simulator
+    assert jobs["study_profile_condition"] == 9
+
+
+def test_budget_figure_runs_one_training_per_model_with_snapshots(workdir):
+    jobs = plan(workdir, "figures/budget.pdf")
+    assert jobs["train_budget_full"] == jobs["train_budget_mlp_base"] == 1
+    assert jobs["evaluate_budget"] == 5 + 3  # full at 1, 2, 4, 8, 16x; Base MLP at 1, 2, 4x
+    assert jobs["evaluate_budget_classical"] == 2
+    assert "train_agent" not in jobs
