@@ -33,6 +33,10 @@ def condition_models(condition):
     return COND["conditions"][condition].get("models", COND["models"])
 
 
+def skipped(condition, method):
+    return method in COND["conditions"][condition].get("skip", [])
+
+
 def condition_result(condition, method, seed=None):
     """Evaluation record of ``method`` under ``condition``.
 
@@ -57,6 +61,7 @@ def conditions_results():
             for c in COND["conditions"]
             for m in COND["models"]
             for s in COND["seeds"]
+            if not skipped(c, m)
         }
         | {
             condition_result(c, m)
@@ -237,6 +242,7 @@ def conditions_records():
         for c in COND["conditions"]
         for m in COND["models"]
         for s in COND["seeds"]
+        if not skipped(c, m)
     ]
     classical = [
         (c, m, condition_result(c, m))
@@ -367,6 +373,7 @@ def study_checkpoints():
             for c in COND["conditions"]
             if _changes(c)
             for m in condition_models(c)
+            if not skipped(c, m)
             for s in COND["seeds"]
         ]
     if "budget" in STUDIES:

@@ -58,9 +58,10 @@ def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):
 
 def test_conditions_figure_trains_each_condition_and_reuses_the_default_models(workdir):
     jobs = plan(workdir, "figures/conditions.pdf")
-    # 7 factors x 2 models + 2 graph-only factors x the full model; 'ours' and 'interior'
-    # are the default models (train_agent), whose records every unaffected method reuses
-    assert jobs["train_condition"] == jobs["evaluate_condition"] == 16
+    # 9 factors x the full model + 3 x the Base MLP (noise, batch, all as-run; skipped in the
+    # others); 'ours' and 'interior' are the default models (train_agent), whose records
+    # every unaffected method reuses
+    assert jobs["train_condition"] == jobs["evaluate_condition"] == 12
     assert jobs["train_agent"] == jobs["evaluate_agent"] == 2
     assert jobs["evaluate_classical"] == 2  # tracking only and the observer, as in the default
     assert jobs["evaluate_condition_classical"] == 2 * 5  # the 5 conditions with a new simulator

@@ -4,6 +4,8 @@
 # profile the workflow runs under (config/default.yaml for `snakemake --cores 2 all`).
 seeds: [0]
 models: [full, mlp_base]
+# skip: models a condition does not train in this release (the 2-core budget); the table
+# shows them as not run, never as the default model
 controllers: [tracking, observer]
 conditions:
   ours:
@@ -15,9 +17,11 @@ conditions:
   pressure:
     label: dynamic pressure sensed
     set: {swarm.pressure_model: dynamic}
+    skip: [mlp_base]
   reward:
     label: reward -1000 |e|_2
     set: {swarm.reward_norm: l2, swarm.reward_scale: 1000.0}
+    skip: [mlp_base]
   sum:
     label: sum aggregation (paper text)
     set: {train.aggregation: sum}
@@ -29,12 +33,14 @@ conditions:
   entropy:
     label: target entropy -13
     set: {train.target_entropy: -13.0}
+    skip: [mlp_base]
   batch:
     label: batch 204 (1024 // sqrt(n))
     set: {train.batch_size: null}
   x_sim:
     label: x_sim from the true state
     set: {swarm.prediction_state: true_state}
+    skip: [mlp_base]
   interior:
     label: 9 interior robots scored
     set: {}

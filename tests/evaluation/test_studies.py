@@ -55,7 +55,7 @@ controllers: [tracking, observer]
 conditions:
   ours: {label: ours, set: {}}
   interior: {label: interior robots, set: {}, robots: interior}
-  noise: {label: noise, set: {swarm.noise_position: 0.1}}
+  noise: {label: noise, set: {swarm.noise_position: 0.1}, skip: [mlp_base]}
 """
 
 
@@ -79,6 +79,14 @@ def test_conditions_table_ratio_is_the_ratio_of_the_means_with_its_interval(tmp_
     conditions.write_csv(rows, tmp_path / "t.csv")
     assert "| ours | all |" in (tmp_path / "t.md").read_text()
     assert len((tmp_path / "t.csv").read_text().splitlines()) == 1 + len(rows)
+    for method in ("full", "tracking", "observer"):  # the Base MLP is skipped under noise
+        records["noise", method] = [str(eval_files[method, 0])]
+    rows = conditions.build_rows(study, records, reps=300)
+    skipped = next(r for r in rows if (r.condition, r.method) == ("noise", "mlp_base"))
+    assert skipped.seeds == 0 and np.isnan(skipped.error) and skipped.source == "not run"
+    conditions.write_markdown(rows, tmp_path / "t.md")
+    assert "| noise | all |" in (tmp_path / "t.md").read_text()
+    assert "not run" in (tmp_path / "t.md").read_text()
     del records["interior", "observer"]
     with pytest.raises(ResultsError, match=r"condition 'interior': no record for \['observer'\]"):
         conditions.build_rows(study, records, reps=300, allow_missing=True)

@@ -96,13 +96,13 @@ def build_rows(
     """
     rows = []
     for condition, spec in study["conditions"].items():
-        robots = spec.get("robots", "all")
-        missing = [m for m in METHODS if (condition, m) not in records]
-        if allow_missing and len(missing) == len(METHODS):
+        robots, skip = spec.get("robots", "all"), set(spec.get("skip", []))
+        missing = [m for m in METHODS if (condition, m) not in records and m not in skip]
+        if allow_missing and len(missing) == len(METHODS) - len(skip):
             continue
         if missing:
             raise ResultsError(f"condition {condition!r}: no record for {missing}")
-        scores = {m: _stack(records[condition, m], robots) for m in METHODS}
+        scores = {m: _stack(records[condition, m], robots) for m in METHODS if m not in skip}
         base_scores, fields, _ = scores["tracking"]
         for method, (x, ids, when) in scores.items():
             if not np.array_equal(ids, fields):
@@ -123,6 +123,10 @@ def build_rows(
                     x, base_scores, reps, seed
                 )
             rows.append(row)
+        for method in skip:  # not run: a row of NaN, shown as such
+            nan = float("nan")
+            rows.append(Row(condition, spec.get("label", condition), method, robots, 0,
+                            len(fields), nan, nan, nan, source="not run"))  # fmt: skip
     return rows
 
 
@@ -149,6 +153,8 @@ def write_csv(rows: list[Row], path: Path) -> None:
 
 
 def _cell(row: Row, ratio: bool) -> str:
+    if row.seeds == 0:
+        return "not run"
     if ratio:
         return f"{row.ratio:.2f} [{row.ratio_low:.2f}, {row.ratio_high:.2f}]"
     return f"{row.error:.3f} [{row.error_low:.3f}, {row.error_high:.3f}]"
@@ -181,11 +187,12 @@ def write_markdown(rows: list[Row], path: Path) -> None:
     ]
     for r in by.values():
         full_mlp = r["full"].error / r["mlp_base"].error
+        full_mlp = "—" if np.isnan(full_mlp) else f"{full_mlp:.2f}"
         lines.append(
             f"| {r['full'].label} | {r['full'].robots} | {_cell(r['full'], False)} "
             f"| {_cell(r['mlp_base'], False)} | {_cell(r['tracking'], False)} "
             f"| {_cell(r['observer'], False)} | **{_cell(r['full'], True)}** "
-            f"| {_cell(r['mlp_base'], True)} | {full_mlp:.2f} |"
+            f"| {_cell(r['mlp_base'], True)} | {full_mlp} |"
         )
     _atomic(path, "\n".join(lines) + "\n")
 
