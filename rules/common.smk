@@ -68,17 +68,19 @@ wildcard_constraints:
     value=r"\d+",
 
 
-def training_inputs(checkpoint):
-    """The training winds, unless ``checkpoint`` (a shipped one) is already there.
+def training_inputs(checkpoint, profile=None):
+    """The training winds (after ``profile``, a study's, first), unless ``checkpoint`` (a
+    shipped one) is already there.
 
-    An existing checkpoint gets no inputs, so no regenerated wind makes Snakemake retrain
-    it; delete the checkpoint to train it again.
+    An existing checkpoint gets no inputs, so no regenerated wind or study profile makes
+    Snakemake retrain it; delete the checkpoint to train it again.
     """
 
     def inputs(wildcards):
         if Path(checkpoint.format(**wildcards)).is_file():
             return []
-        return [f"{WIND_DIR}/index.csv"] + verified_winds(TRAIN_IDS)
+        first = [profile.format(**wildcards)] if profile else []
+        return first + [f"{WIND_DIR}/index.csv"] + verified_winds(TRAIN_IDS)
 
     return inputs
 

@@ -84,8 +84,10 @@ rule study_profile_condition:
 
 rule train_condition:
     input:
-        training_inputs(f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt"),
-        profile=f"{COND_DIR}/{{condition}}/profile.yaml",
+        training_inputs(
+            f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
+            f"{COND_DIR}/{{condition}}/profile.yaml",
+        ),
     output:
         pt=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
         sidecar=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.json",
@@ -99,7 +101,7 @@ rule train_condition:
         mem_mb=4000,
         runtime=120,
     shell:
-        "windswarm train --config {input.profile} --model {wildcards.model}"
+        "windswarm train --config {input[0]} --model {wildcards.model}"
         " --seed {wildcards.seed} --out {output.pt} --curves {output.curves} --threads {threads}"
         " > {log} 2>&1"
 
@@ -182,8 +184,10 @@ for _model, _run in BUDGET["runs"].items():
         name:
             f"train_budget_{_model}"
         input:
-            training_inputs(f"{CKPT}/budget/{_model}/seed{{seed}}.pt"),
-            profile=f"{BUDGET_DIR}/{_model}/profile.yaml",
+            training_inputs(
+                f"{CKPT}/budget/{_model}/seed{{seed}}.pt",
+                f"{BUDGET_DIR}/{_model}/profile.yaml",
+            ),
         output:
             pt=f"{CKPT}/budget/{_model}/seed{{seed}}.pt",
             snapshots=[
@@ -202,7 +206,7 @@ for _model, _run in BUDGET["runs"].items():
         params:
             model=_model,
         shell:
-            "windswarm train --config {input.profile} --model {params.model}"
+            "windswarm train --config {input[0]} --model {params.model}"
             " --seed {wildcards.seed} --out {output.pt} --curves {output.curves}"
             " --threads {threads} > {log} 2>&1"
 
