@@ -87,9 +87,13 @@ def _log(message: str) -> None:
 
 
 def _swarm_mismatch(trained: dict, evaluated: dict) -> list[str]:
+    from windswarm.training import checkpoint as ckpt
+
     keys = sorted((set(trained) | set(evaluated)) - set(VARIED))
-    # JSON round trip so that tuples and lists compare equal
-    a, b = json.loads(json.dumps(trained)), json.loads(json.dumps(evaluated))
+    # JSON round trip so that tuples and lists compare equal; a key the sidecar predates
+    # had the value it records
+    a = {**ckpt.SWARM_RECORDED_BEFORE, **json.loads(json.dumps(trained))}
+    b = json.loads(json.dumps(evaluated))
     return [
         f"swarm.{k}: trained {a.get(k)!r}, evaluated {b.get(k)!r}"
         for k in keys
