@@ -19,7 +19,7 @@ conditions:
     set: {swarm.pressure_model: dynamic}
     skip: [mlp_base]
   reward:
-    label: reward -1000 |e|_2
+    label: reward −1000 ‖e‖₂
     set: {swarm.reward_norm: l2, swarm.reward_scale: 1000.0}
     skip: [mlp_base]
   sum:

@@ -24,6 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     rows = pd.read_csv(args.table)
+    instants = str(rows["instants"].dropna().iloc[0]).split()
+    window = f"{instants[0]}-{instants[-1]} s"
     fig, (left, right) = _style.figure(_style.TEXT_WIDTH, 0.36, ncols=2, sharex=True)
     for method in LEARNED:
         sub = rows[rows["method"] == method].sort_values("updates")
@@ -45,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         ax.axvline(PAPER_UPDATES, color="black", ls=":", lw=0.8)
         ax.set(xscale="log", xlabel="SAC updates")
     left.text(PAPER_UPDATES, left.get_ylim()[1], " paper's budget", fontsize=6, va="top")
-    left.set(ylabel="validation error (m, 10-60 s)", yscale="log")
+    left.set(ylabel=f"validation error (m, {window})", yscale="log")
     right.set(ylabel="ratio to tracking only")
     right.set_ylim(bottom=0)
     left.legend(loc="center left", fontsize=6)

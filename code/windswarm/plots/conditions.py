@@ -23,6 +23,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     rows = pd.read_csv(args.table)
+    instants = str(rows["instants"].dropna().iloc[0]).split()
+    window = f"{instants[0]}-{instants[-1]} s"
+    # a t interval over few fields can reach below 0: clip it for the log axis
+    floor = 0.5 * rows["error"].min()
+    rows["error_low"] = rows["error_low"].clip(lower=floor)
     conditions = list(dict.fromkeys(rows["condition"]))
     labels = [rows.loc[rows["condition"] == c, "label"].iloc[0] for c in conditions]
     y = np.arange(len(conditions))[::-1]  # the first condition (ours) on top
@@ -41,14 +46,14 @@ def main(argv: list[str] | None = None) -> int:
                       color=color, capsize=1.5, label=METHODS[method])  # fmt: skip
         left.axvline(paper_ratio(method), color=color, ls="--", lw=0.8)
     left.axvline(1.0, color=_methods.color("tracking"), lw=0.8)
-    left.text(paper_ratio("full"), y[0] + 0.6, "paper", color=_methods.color("full"),
-              fontsize=6, ha="center")  # fmt: skip
-    left.set(xlabel="ratio to tracking only (10-60 s)", yticks=y, ylim=(-0.7, len(y) - 0.2))
+    left.text(paper_ratio("full"), y[0] + 0.45, "paper ", color=_methods.color("full"),
+              fontsize=6, ha="right")  # fmt: skip
+    left.set(xlabel=f"ratio to tracking only ({window})", yticks=y, ylim=(-0.7, len(y) - 0.2))
     left.set_yticklabels(labels)
     left.set_xlim(left=0)
-    left.legend(loc="lower right")
-    right.set(xlabel="position error (m, 10-60 s)", xscale="log")
-    right.legend(loc="lower left", fontsize=6)
+    left.legend(loc="best")
+    right.set(xlabel=f"position error (m, {window})", xscale="log")
+    right.legend(loc="best", fontsize=6)
     fields, seeds = int(rows["fields"].max()), int(rows["seeds"].max())
     right.set_title(f"95 % CI, unit: test field ({fields}); seeds: {seeds}", loc="right",
                     fontsize=6)  # fmt: skip
