@@ -71,6 +71,6 @@ def test_conditions_figure_trains_each_condition_and_reuses_the_default_models(w
 def test_budget_figure_runs_one_training_per_model_with_snapshots(workdir):
     jobs = plan(workdir, "figures/budget.pdf")
     assert jobs["train_budget_full"] == jobs["train_budget_mlp_base"] == 1
-    assert jobs["evaluate_budget"] == 5 + 3  # full at 1, 2, 4, 8, 16x; Base MLP at 1, 2, 4x
+    assert jobs["evaluate_budget"] == 5 + 2  # full at 1, 2, 4, 8, 16x; Base MLP at 1, 2x
     assert jobs["evaluate_budget_classical"] == 2
     assert "train_agent" not in jobs
