@@ -37,6 +37,7 @@ conditions:
   batch:
     label: batch 204 (1024 // sqrt(n))
     set: {train.batch_size: null}
+    skip: [full]  # 3x the cost of a default model; all as-run includes it
   x_sim:
     label: x_sim from the true state
     set: {swarm.prediction_state: true_state}
