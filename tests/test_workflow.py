@@ -58,14 +58,14 @@ def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):
 
 def test_conditions_figure_trains_each_condition_and_reuses_the_default_models(workdir):
     jobs = plan(workdir, "figures/conditions.pdf")
-    # 8 factors x the full model (not batch) + 3 x the Base MLP (noise, batch, all as-run);
+    # 7 factors x the full model (not batch) + 3 x the Base MLP (noise, batch, all as-run);
     # 'ours' and 'interior' are the default models (train_agent), whose records every
     # unaffected method reuses
-    assert jobs["train_condition"] == jobs["evaluate_condition"] == 11
+    assert jobs["train_condition"] == jobs["evaluate_condition"] == 10
     assert jobs["train_agent"] == jobs["evaluate_agent"] == 2
     assert jobs["evaluate_classical"] == 2  # tracking only and the observer, as in the default
     assert jobs["evaluate_condition_classical"] == 2 * 5  # the 5 conditions with a new simulator
-    assert jobs["study_profile_condition"] == 9
+    assert jobs["study_profile_condition"] == 8
 
 
 def test_budget_figure_runs_one_training_per_model_with_snapshots(workdir):
@@ -80,7 +80,7 @@ def test_shipped_study_checkpoints_are_evaluated_not_retrained(workdir):
     shutil.copytree(PROJECT_ROOT / "checkpoints", workdir / "checkpoints")
     jobs = plan(workdir, "figures/conditions.pdf")
     assert "train_condition" not in jobs and "train_agent" not in jobs
-    assert jobs["evaluate_condition"] == 11
+    assert jobs["evaluate_condition"] == 10
     jobs = plan(workdir, "figures/budget.pdf")
     assert not any(rule.startswith("train_budget") for rule in jobs)
     assert jobs["evaluate_budget"] == 7

@@ -26,10 +26,8 @@ conditions:
     label: sum aggregation (paper text)
     set: {train.aggregation: sum}
     models: [full]  # the MLPs have no neighbour term
-  layers:
-    label: 3 graph layers
-    set: {train.graph_layers: 3}
-    models: [full]
+  # 3 graph layers alone (train.graph_layers: 3) is not run in this release (the 2-core
+  # budget); all as-run includes it
   entropy:
     label: target entropy -13
     set: {train.target_entropy: -13.0}
