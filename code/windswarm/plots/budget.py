@@ -46,14 +46,16 @@ def main(argv: list[str] | None = None) -> int:
     for ax in (left, right):
         ax.axvline(PAPER_UPDATES, color="black", ls=":", lw=0.8)
         ax.set(xscale="log", xlabel="SAC updates")
-    left.text(PAPER_UPDATES, left.get_ylim()[1], " paper's budget", fontsize=6, va="top")
+    left.text(
+        PAPER_UPDATES, left.get_ylim()[1], "paper's budget ", fontsize=6, va="top", ha="right"
+    )
     left.set(ylabel=f"validation error (m, {window})", yscale="log")
     right.set(ylabel="ratio to tracking only")
     right.set_ylim(bottom=0)
     left.legend(loc="center left", fontsize=6)
     fields, seeds = int(rows["fields"].max()), int(rows["seeds"].max())
     right.set_title(f"95 % CI, unit: validation field ({fields}); seeds: up to {seeds}; "
-                    "dashed: the paper's ratios", loc="right", fontsize=6)  # fmt: skip
+                    "dashed: paper", loc="right", fontsize=6)  # fmt: skip
     _style.save(fig, args.out)
     print(f"wrote {args.out}")
     return 0
