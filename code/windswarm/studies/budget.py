@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from windswarm.cli import command_help
 from windswarm.evaluation.results import ResultsError
 from windswarm.studies.conditions import METHODS, _atomic, paper_ratio, parse_records
 from windswarm.studies.scores import field_scores, instants, interval, ratio_interval
@@ -159,7 +160,7 @@ def write_markdown(rows: list[BudgetRow], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``windswarm budget-table``: figures/budget_table.{md,csv}."""
-    p = argparse.ArgumentParser(prog="windswarm budget-table", description=main.__doc__)
+    p = argparse.ArgumentParser(**command_help("budget-table"))
     p.add_argument("--record", nargs="+", required=True, help="METHOD:MULTIPLE:PATH")
     p.add_argument("--out", required=True, type=Path, help="stem: writes .md and .csv")
     p.add_argument("--reps", type=int, default=10000, help="bootstrap replicates")

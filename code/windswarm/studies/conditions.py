@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from windswarm.cli import command_help
 from windswarm.evaluation.results import ResultsError
 from windswarm.evaluation.table import PAPER_TABLE
 from windswarm.studies.profiles import load_study
@@ -210,7 +211,7 @@ def parse_records(items: list[str]) -> dict[tuple[str, str], list[str]]:
 
 def main(argv: list[str] | None = None) -> int:
     """``windswarm conditions-table``: figures/conditions_table.{md,csv}."""
-    p = argparse.ArgumentParser(prog="windswarm conditions-table", description=main.__doc__)
+    p = argparse.ArgumentParser(**command_help("conditions-table"))
     p.add_argument("--study", required=True, help="config/studies/conditions.yaml")
     p.add_argument("--record", nargs="+", required=True, help="CONDITION:METHOD:PATH")
     p.add_argument("--out", required=True, type=Path, help="stem: writes .md and .csv")

@@ -29,6 +29,7 @@ from typing import Any
 
 import yaml
 
+from windswarm.cli import command_help
 from windswarm.config import ConfigError, load_config, validate_config
 
 ROBOT_SETS = ("all", "interior")
@@ -143,7 +144,7 @@ def _write_yaml(profile: dict[str, Any], out: Path, header: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``windswarm study-profile``: write the profile of one run of a study."""
-    p = argparse.ArgumentParser(prog="windswarm study-profile", description=main.__doc__)
+    p = argparse.ArgumentParser(**command_help("study-profile"))
     p.add_argument("--base", required=True, help="the profile the study changes")
     p.add_argument("--study", required=True, help="config/studies/<study>.yaml")
     which = p.add_mutually_exclusive_group(required=True)
