@@ -49,7 +49,8 @@ def drag_force(rel_wind: torch.Tensor, drag_factor: float) -> torch.Tensor:
     Tensor, shape (..., 2)
         ``drag_factor |w - v| (w - v)``, N.
     """
-    speed = torch.sqrt(rel_wind[..., 0] ** 2 + rel_wind[..., 1] ** 2)
+    sq_x, sq_y = (rel_wind * rel_wind).unbind(-1)  # one product for both squares
+    speed = torch.sqrt(sq_x + sq_y)
     return (drag_factor * speed).unsqueeze(-1) * rel_wind
 
 

@@ -167,6 +167,9 @@ class SwarmEnv:
         self._seed(seed)
         self._lattice = lattice(cfg.side, cfg.spacing).to(self.device)  # (n, 2)
         self._beta = torch.tensor(cfg.reward_weights, dtype=torch.float64, device=self.device)
+        # factors of (v, u_tt) in x_sim: dt on the velocity (position rows), dt / m on the force
+        sim_gain = [cfg.dt, cfg.dt, cfg.dt / cfg.mass, cfg.dt / cfg.mass]
+        self._sim_gain = torch.tensor(sim_gain, dtype=torch.float64, device=self.device)
         # the position prediction's weight of u_tt: 0 in eq. sim, c_N dt^2 / m with substeps
         self._b_pos = None
         if cfg.prediction == "substep":
@@ -259,8 +262,10 @@ class SwarmEnv:
                 f"compensation must have shape {tuple(self.position.shape)} (E, n, 2), "
                 f"got {tuple(compensation.shape)}"
             )
-        f_c = compensation.detach().to(self.position).clamp(-self.force_bound, self.force_bound)
-        true_prev = torch.cat([self.position, self.velocity], dim=-1)  # (E, n, 4) before the step
+        if compensation.requires_grad:
+            compensation = compensation.detach()
+        f_c = compensation.to(self.position).clamp(-self.force_bound, self.force_bound)
+        r_true, v_true = self.position, self.velocity  # before the step (never changed in place)
         try:
             u = self._u_tt + f_c  # (E, n, 2) N, held over the step
             if cfg.drag_update == "step":
@@ -286,27 +291,30 @@ class SwarmEnv:
                 f"environment {e}, robot {i}: the controller made them"
             ) from err
 
-        start = measured_prev if cfg.prediction_state == "measured" else true_prev
-        r_prev, v_prev = start[..., :2], start[..., 2:4]
-        r_sim = r_prev + cfg.dt * v_prev
+        if cfg.prediction_state == "measured":
+            x_prev, v_prev = measured_prev[..., :4], measured_prev[..., 2:4]
+        else:
+            x_prev, v_prev = torch.cat([r_true, v_true], dim=-1), v_true
+        # eq. sim, both halves in one product and one sum: x_sim = x~ + (dt v~, dt/m u_tt)
+        x_sim = x_prev + torch.cat([v_prev, u_tt_prev], dim=-1) * self._sim_gain  # (E, n, 4)
         if self._b_pos is not None:
-            r_sim = r_sim + self._b_pos * u_tt_prev
-        v_sim = v_prev + (cfg.dt / cfg.mass) * u_tt_prev
-        x_sim = torch.cat([r_sim, v_sim], dim=-1)  # (E, n, 4) eq. sim
+            x_sim[..., :2] += self._b_pos * u_tt_prev
         e = x_sim - self._measured[..., :4]  # (E, n, 4) eq. displacement_vector
         weighted = self._beta * e
-        weighted = weighted.abs() if cfg.reward_norm == "l1" else weighted**2
-        norm = weighted[..., 0] + weighted[..., 1] + weighted[..., 2] + weighted[..., 3]
+        weighted = weighted.abs() if cfg.reward_norm == "l1" else weighted * weighted
+        w0, w1, w2, w3 = weighted.unbind(-1)
+        norm = w0 + w1 + w2 + w3  # in this order, left to right
         if cfg.reward_norm == "l2":
             norm = torch.sqrt(norm)
         if cfg.reward_scale != 1.0:
             norm = cfg.reward_scale * norm
         r_err = self._r_d - self.position
+        err_x2, err_y2 = (r_err * r_err).unbind(-1)
         info = {
             "tracking": u_tt_prev,
             "compensation": f_c,
             "drag": f_drag,
-            "position_error": torch.sqrt(r_err[..., 0] ** 2 + r_err[..., 1] ** 2),
+            "position_error": torch.sqrt(err_x2 + err_y2),
         }
         done = self._step == cfg.episode_steps
         return self._observe(e), (-norm).float(), done, info
@@ -359,7 +367,9 @@ class SwarmEnv:
         # measurements and the tracking force computed from them
         cfg = self.cfg
         sample = self.winds.sample(self.field_index, self.time, self.position).to(self.position)
-        if not bool(torch.isfinite(sample).all()):
+        # a finite sum proves every entry finite (one reduction and sync); the exact test
+        # runs only when it is not (NaN or inf in the data, or an overflowing sum)
+        if not math.isfinite(sample.sum().item()) and not bool(torch.isfinite(sample).all()):
             raise self._wind_error(sample)
         self.wind = sample[..., :2]  # (E, n, 2) m/s
         rel_wind = self.wind - self.velocity

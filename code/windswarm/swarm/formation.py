@@ -67,6 +67,8 @@ class Targets:
         rows = [self._table(*args, angle, tau) for angle in angles]
         table = torch.stack(rows).to(start.device)  # (E, T+1, 3, 2)
         self.offset, self.velocity, self.acceleration = table.unbind(dim=2)  # (E, T+1, 2)
+        # the same numbers step-major, (T+1, 3, E, 1, 2), so that a step's rows are one index
+        self._by_step = table.permute(1, 2, 0, 3).unsqueeze(3).contiguous()
 
     @staticmethod
     def _table(kind: str, speed: float, radius: float, angle: float, tau: torch.Tensor):
@@ -88,8 +90,5 @@ class Targets:
 
     def at(self, step: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """``r_d`` (E, n, 2) in m, ``v_d`` (E, 1, 2) in m/s and ``a_d`` (E, 1, 2) in m s-2."""
-        return (
-            self.start + self.offset[:, step, None],
-            self.velocity[:, step, None],
-            self.acceleration[:, step, None],
-        )
+        offset, velocity, acceleration = self._by_step[step].unbind(0)
+        return self.start + offset, velocity, acceleration

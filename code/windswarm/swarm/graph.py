@@ -33,10 +33,12 @@ def knn(positions: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
     """
     E, n, _ = positions.shape
     k = min(k, n - 1)
-    x, y = positions[..., 0], positions[..., 1]
-    d2 = (x[:, None, :] - x[:, :, None]) ** 2 + (y[:, None, :] - y[:, :, None]) ** 2  # (E, n, n)
+    # every pair's r_j - r_i once (E, n, n, 2): its squares give the distances, and the
+    # neighbours' rows are rel_pos itself (the same subtraction a gather-then-subtract does)
+    diff = positions[:, None, :, :] - positions[:, :, None, :]
+    d2_x, d2_y = (diff * diff).unbind(-1)
+    d2 = d2_x + d2_y  # (E, n, n)
     d2.diagonal(dim1=1, dim2=2).fill_(float("inf"))  # no self loops
     neighbors = torch.topk(d2, k, dim=-1, largest=False, sorted=True).indices  # (E, n, k)
-    r_j = positions.gather(1, neighbors.reshape(E, n * k, 1).expand(-1, -1, 2))
-    rel_pos = r_j.reshape(E, n, k, 2) - positions[:, :, None, :]
+    rel_pos = diff.gather(2, neighbors.unsqueeze(-1).expand(-1, -1, -1, 2))
     return neighbors, rel_pos

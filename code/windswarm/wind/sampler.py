@@ -108,8 +108,26 @@ class WindBank:
         self.num_fields, self.num_frames, _, self.ny, self.nx = data.shape
         self.t0, self.dt, self.lx, self.ly = float(t0), float(dt), float(lx), float(ly)
         self.ids = list(ids) if ids is not None else list(range(self.num_fields))
-        # flat view (F*T*ny*nx, 3) for a single gather per corner
-        self._flat = self.data.permute(0, 1, 3, 4, 2).reshape(-1, 3)
+        # (F*T*(ny+1)*(nx+1), 3): every node's (u, v, p) in one row, with row 0 and column 0
+        # repeated after the last ones, so that a cell's four corners sit at fixed offsets
+        # from its lower-left node and need no periodic wrap of their own
+        F, T, ny, nx = self.num_fields, self.num_frames, self.ny, self.nx
+        padded = torch.empty(F, T, ny + 1, nx + 1, 3, dtype=data.dtype, device=data.device)
+        nodes = self.data.permute(0, 1, 3, 4, 2)  # (F, T, ny, nx, 3) view
+        padded[:, :, :ny, :nx] = nodes
+        padded[:, :, :ny, nx] = nodes[:, :, :, 0]
+        padded[:, :, ny] = padded[:, :, 0]
+        self._flat = padded.view(-1, 3)
+        self._row = self.nx + 1  # rows of the padded frame: (ny + 1) x (nx + 1) nodes
+        self._plane = (self.ny + 1) * self._row
+        # offsets of the 8 corners (2 frames x 4 nodes) from the lower-left node of frame k0,
+        # in the order of the weights below
+        corners = [
+            dk * self._plane + node for dk in (0, 1) for node in (0, 1, self._row, self._row + 1)
+        ]
+        self._corner_offsets = torch.tensor(corners, device=self.device)
+        self._cells: dict[torch.dtype, torch.Tensor] = {}  # grid spacing (dx, dy) per dtype
+        self._wrap = torch.tensor([self.nx, self.ny], device=self.device)
 
     @property
     def t_end(self) -> float:
@@ -175,8 +193,10 @@ class WindBank:
         ----------
         field_index : LongTensor, shape (E,)
             Field of each environment, in ``range(num_fields)``.
-        t : Tensor, shape (E,) or scalar
-            Time of each environment, s; must lie in ``[t0, t_end]``.
+        t : Tensor, shape (E,), or float
+            Time of each environment, s; must lie in ``[t0, t_end]``. A Python float with
+            float64 positions (what the env passes) takes a path with fewer tensor ops and
+            the same result.
         xy : Tensor, shape (E, n, 2)
             Positions, m; wrapped periodically into the domain.
 
@@ -190,55 +210,71 @@ class WindBank:
                 f"WindBank.sample: xy must have shape (E, n, 2), got {tuple(xy.shape)}"
             )
         E, n, _ = xy.shape
-        t = torch.as_tensor(t, dtype=xy.dtype, device=xy.device).expand(E)
         field_index = torch.as_tensor(field_index, device=xy.device).long().expand(E)
-        # one host sync for every check (a GPU run pays it once per call); NaN or inf in t or
-        # xy make these extrema or the sum non-finite, and the slow path names the fault
-        t_lo, t_hi = torch.aminmax(t)
-        f_lo, f_hi = torch.aminmax(field_index)
-        stats = torch.stack([t_lo, t_hi, xy.sum().to(t.dtype), f_lo.to(t.dtype), f_hi.to(t.dtype)])
-        t_min, t_max, xy_sum, f_min, f_max = stats.tolist()
         eps = _window_eps(self.t_end)
-        if not (
-            self.t0 - eps <= t_min
-            and t_max <= self.t_end + eps
-            and math.isfinite(xy_sum)
-            and 0 <= f_min
-            and f_max < self.num_fields
-        ):
+        if isinstance(t, (int, float)) and xy.dtype == torch.float64:
+            # one time for all environments (what the env asks): the frame and its weight in
+            # Python floats, which round as the float64 tensor ops of the general path do
+            t = float(t)
+            if not (math.isfinite(t) and self.t0 - eps <= t <= self.t_end + eps):
+                self._raise_bad_query(field_index, t, xy)
+            s = min(max((t - self.t0) / self.dt, 0.0), self.num_frames - 1.0)
+            k0 = min(math.floor(s), self.num_frames - 2)
+            wt = s - k0
+            w_time = torch.tensor([1 - wt, wt], dtype=xy.dtype, device=xy.device)
+            frame = field_index * (self.num_frames * self._plane) + k0 * self._plane  # (E,)
+        else:
+            t = torch.as_tensor(t, dtype=xy.dtype, device=xy.device).expand(E)
+            t_lo, t_hi = torch.aminmax(t)
+            t_min, t_max = torch.stack([t_lo, t_hi]).tolist()
+            if not (self.t0 - eps <= t_min and t_max <= self.t_end + eps):  # False for NaN
+                self._raise_bad_query(field_index, t, xy)
+            s = ((t - self.t0) / self.dt).clamp(0, self.num_frames - 1)
+            k0 = s.floor().long().clamp(max=self.num_frames - 2)
+            wt = s - k0
+            w_time = torch.stack([1 - wt, wt]).repeat_interleave(n, dim=1)  # (2, E n)
+            frame = (field_index * self.num_frames + k0) * self._plane
+        # NaN or inf in xy make the sum non-finite, and the slow path names the fault; one host
+        # sync (a GPU run pays it once per call), on the CPU with the field range from NumPy,
+        # which is cheaper than torch for a few indices
+        if xy.device.type == "cpu":
+            fi = field_index.numpy()
+            f_min, f_max = fi.min(), fi.max()
+            xy_sum = xy.sum().item()
+        else:
+            f_lo, f_hi = torch.aminmax(field_index)
+            stats = torch.stack([xy.sum(), f_lo.to(xy.dtype), f_hi.to(xy.dtype)])
+            xy_sum, f_min, f_max = stats.tolist()
+        if not (math.isfinite(xy_sum) and 0 <= f_min and f_max < self.num_fields):
             self._raise_bad_query(field_index, t, xy)
-        s = ((t - self.t0) / self.dt).clamp(0, self.num_frames - 1)
-        k0 = s.floor().long().clamp(max=self.num_frames - 2)
-        wt = (s - k0).unsqueeze(1).unsqueeze(2)  # (E, 1, 1)
 
-        gx = xy[..., 0] / (self.lx / self.nx)
-        gy = xy[..., 1] / (self.ly / self.ny)
-        ix0 = gx.floor()
-        iy0 = gy.floor()
-        wx = (gx - ix0).unsqueeze(-1)  # (E, n, 1)
-        wy = (gy - iy0).unsqueeze(-1)
-        ix0 = ix0.long().remainder(self.nx)
-        iy0 = iy0.long().remainder(self.ny)
-        ix1 = (ix0 + 1).remainder(self.nx)
-        iy1 = (iy0 + 1).remainder(self.ny)
+        cell = self._cells.get(xy.dtype)
+        if cell is None:
+            cell = torch.tensor([self.lx / self.nx, self.ly / self.ny], dtype=xy.dtype)
+            cell = self._cells.setdefault(xy.dtype, cell.to(xy.device))
+        # axis-major (2, E n): the small dimensions outermost, so that every op below runs
+        # over contiguous robots instead of broadcasting along a short innermost dimension
+        g = xy.reshape(E * n, 2).t().contiguous() / cell[:, None]  # (2, E n) grid cells
+        i0 = g.floor()
+        w = g - i0  # (2, E n) weights of the right / upper nodes
+        i0 = i0.long().remainder(self._wrap[:, None])
+        node = i0[0] + i0[1] * self._row  # (E n,) lower-left node in the padded frame
+        base = (node.view(E, n) + frame[:, None]).view(E * n, 1)
+        flat = base + self._corner_offsets  # (E n, 8)
+        corners = self._flat.index_select(0, flat.view(-1)).view(E * n, 8, 3)
+        # bilinear weights (1 - wx)(1 - wy), wx (1 - wy), (1 - wx) wy, wx wy, then times the
+        # frame weights (1 - wt), wt: (2, 4, E n) -> (8, E n), the order of the corners
+        pair_x, pair_y = torch.stack([1 - w, w], dim=1)  # (2, E n) each: (1 - w, w)
+        w_space = (pair_y[:, None] * pair_x[None, :]).view(1, 4, E * n)
+        weights = (w_time.view(2, 1, -1) * w_space).view(8, E * n).to(corners.dtype)
+        # the contraction einsum("enc,encv->env") did before, as the same batched product
+        return torch.bmm(weights.t().unsqueeze(1), corners).view(E, n, 3)
 
-        # one gather of the 8 corners (2 frames x 4 nodes), then one weighted sum
-        frame = (field_index * self.num_frames + k0).view(E, 1, 1)
-        plane = self.ny * self.nx
-        frames = torch.cat([frame, frame + 1], dim=2) * plane  # (E, 1, 2)
-        rows = torch.stack([iy0, iy0, iy1, iy1], -1) * self.nx  # (E, n, 4)
-        cols = torch.stack([ix0, ix1, ix0, ix1], -1)
-        nodes = rows + cols  # (E, n, 4)
-        flat = (frames.unsqueeze(-1) + nodes.unsqueeze(2)).reshape(E, n * 8)  # (E, n*8)
-        corners = self._flat.index_select(0, flat.view(-1)).view(E, n, 8, 3)
-        wx, wy = wx.squeeze(-1), wy.squeeze(-1)
-        w_space = torch.stack([(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy], -1)
-        wt = wt.view(E, 1, 1)
-        weights = torch.cat([(1 - wt) * w_space, wt * w_space], dim=-1)  # (E, n, 8)
-        return torch.einsum("enc,encv->env", weights.to(corners.dtype), corners)
-
-    def _raise_bad_query(self, field_index: torch.Tensor, t: torch.Tensor, xy: torch.Tensor):
+    def _raise_bad_query(
+        self, field_index: torch.Tensor, t: torch.Tensor | float, xy: torch.Tensor
+    ) -> None:
         name = "WindBank.sample"
+        t = torch.as_tensor(t, dtype=xy.dtype).expand(xy.shape[0])  # t may be a float
         t_np = t.detach().cpu().double().numpy()
         if not np.isfinite(t_np).all():
             raise WindQueryError(f"{name}: time t has {_first_bad(t_np)}")
