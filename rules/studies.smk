@@ -6,8 +6,17 @@
 from windswarm.studies.profiles import load_study
 
 STUDIES = list(WORKFLOW["studies"])
-COND = load_study("config/studies/conditions.yaml")
-BUDGET = load_study("config/studies/budget.yaml")
+
+
+def study_file(name):
+    path = CONFIG_DIR / "studies" / f"{name}.yaml"
+    return str(
+        path.relative_to(Path.cwd()) if path.is_relative_to(Path.cwd()) else path
+    )
+
+
+COND = load_study(study_file("conditions"))
+BUDGET = load_study(study_file("budget"))
 COND_DIR = f"{RESULTS}/studies/conditions"
 BUDGET_DIR = f"{RESULTS}/studies/budget"
 
@@ -22,6 +31,10 @@ def _changes(condition):
 
 def condition_models(condition):
     return COND["conditions"][condition].get("models", COND["models"])
+
+
+def skipped(condition, method):
+    return method in COND["conditions"][condition].get("skip", [])
 
 
 def condition_result(condition, method, seed=None):
@@ -48,6 +61,7 @@ def conditions_results():
             for c in COND["conditions"]
             for m in COND["models"]
             for s in COND["seeds"]
+            if not skipped(c, m)
         }
         | {
             condition_result(c, m)
@@ -60,7 +74,7 @@ def conditions_results():
 rule study_profile_condition:
     input:
         base=PROFILE,
-        study="config/studies/conditions.yaml",
+        study=study_file("conditions"),
     output:
         f"{COND_DIR}/{{condition}}/profile.yaml",
     shell:
@@ -70,8 +84,10 @@ rule study_profile_condition:
 
 rule train_condition:
     input:
-        training_inputs(f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt"),
-        profile=f"{COND_DIR}/{{condition}}/profile.yaml",
+        training_inputs(
+            f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
+            f"{COND_DIR}/{{condition}}/profile.yaml",
+        ),
     output:
         pt=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
         sidecar=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.json",
@@ -85,7 +101,7 @@ rule train_condition:
         mem_mb=4000,
         runtime=120,
     shell:
-        "windswarm train --config {input.profile} --model {wildcards.model}"
+        "windswarm train --config {input[0]} --model {wildcards.model}"
         " --seed {wildcards.seed} --out {output.pt} --curves {output.curves} --threads {threads}"
         " > {log} 2>&1"
 
@@ -153,7 +169,7 @@ def budget_results():
 rule study_profile_budget:
     input:
         base=PROFILE,
-        study="config/studies/budget.yaml",
+        study=study_file("budget"),
     output:
         f"{BUDGET_DIR}/{{model}}/profile.yaml",
     shell:
@@ -168,8 +184,10 @@ for _model, _run in BUDGET["runs"].items():
         name:
             f"train_budget_{_model}"
         input:
-            training_inputs(f"{CKPT}/budget/{_model}/seed{{seed}}.pt"),
-            profile=f"{BUDGET_DIR}/{_model}/profile.yaml",
+            training_inputs(
+                f"{CKPT}/budget/{_model}/seed{{seed}}.pt",
+                f"{BUDGET_DIR}/{_model}/profile.yaml",
+            ),
         output:
             pt=f"{CKPT}/budget/{_model}/seed{{seed}}.pt",
             snapshots=[
@@ -188,7 +206,7 @@ for _model, _run in BUDGET["runs"].items():
         params:
             model=_model,
         shell:
-            "windswarm train --config {input.profile} --model {params.model}"
+            "windswarm train --config {input[0]} --model {params.model}"
             " --seed {wildcards.seed} --out {output.pt} --curves {output.curves}"
             " --threads {threads} > {log} 2>&1"
 
@@ -228,6 +246,7 @@ def conditions_records():
         for c in COND["conditions"]
         for m in COND["models"]
         for s in COND["seeds"]
+        if not skipped(c, m)
     ]
     classical = [
         (c, m, condition_result(c, m))
@@ -253,7 +272,7 @@ def budget_records():
 rule make_conditions_table:
     input:
         conditions_results(),
-        study="config/studies/conditions.yaml",
+        study=study_file("conditions"),
     output:
         md=report(
             "figures/conditions_table.md",
@@ -337,6 +356,38 @@ rule plot_budget:
         f"{RESULTS}/logs/plot_budget.log",
     shell:
         "windswarm plot-budget --table {input} --out {output} > {log} 2>&1"
+
+
+def study_learned_results():
+    """Evaluations of the studies' own checkpoints (the committed reference covers them)."""
+    out = []
+    if "conditions" in STUDIES:
+        out += [r for r in conditions_results() if r.startswith(f"{COND_DIR}/")]
+    if "budget" in STUDIES:
+        out += [r for r in budget_results() if "/classical/" not in r]
+    return sorted(set(r for r in out if "/classical/" not in r))
+
+
+def study_checkpoints():
+    """The studies' checkpoints, snapshots included."""
+    out = []
+    if "conditions" in STUDIES:
+        out += [
+            f"{CKPT}/conditions/{c}/{m}/seed{s}.pt"
+            for c in COND["conditions"]
+            if _changes(c)
+            for m in condition_models(c)
+            if not skipped(c, m)
+            for s in COND["seeds"]
+        ]
+    if "budget" in STUDIES:
+        out += [
+            budget_checkpoint(m, s, x)
+            for m, run in BUDGET["runs"].items()
+            for s in run["seeds"]
+            for x in budget_multiples(m)
+        ]
+    return out
 
 
 def studies_output():

@@ -4,6 +4,8 @@
 # profile the workflow runs under (config/default.yaml for `snakemake --cores 2 all`).
 seeds: [0]
 models: [full, mlp_base]
+# skip: models a condition does not train in this release (the 2-core budget); the table
+# shows them as not run, never as the default model
 controllers: [tracking, observer]
 conditions:
   ours:
@@ -15,26 +17,29 @@ conditions:
   pressure:
     label: dynamic pressure sensed
     set: {swarm.pressure_model: dynamic}
+    skip: [mlp_base]
   reward:
-    label: reward -1000 |e|_2
+    label: reward −1000 ‖e‖₂
     set: {swarm.reward_norm: l2, swarm.reward_scale: 1000.0}
+    skip: [mlp_base]
   sum:
     label: sum aggregation (paper text)
     set: {train.aggregation: sum}
     models: [full]  # the MLPs have no neighbour term
-  layers:
-    label: 3 graph layers
-    set: {train.graph_layers: 3}
-    models: [full]
+  # 3 graph layers alone (train.graph_layers: 3) is not run in this release (the 2-core
+  # budget); all as-run includes it
   entropy:
     label: target entropy -13
     set: {train.target_entropy: -13.0}
+    skip: [mlp_base]
   batch:
     label: batch 204 (1024 // sqrt(n))
     set: {train.batch_size: null}
+    skip: [full]  # 3x the cost of a default model; all as-run includes it
   x_sim:
     label: x_sim from the true state
     set: {swarm.prediction_state: true_state}
+    skip: [mlp_base]
   interior:
     label: 9 interior robots scored
     set: {}
