@@ -31,7 +31,7 @@ import numpy as np
 
 from windswarm.cli import command_help
 from windswarm.evaluation.results import ResultsError
-from windswarm.studies.conditions import METHODS, _atomic, paper_ratio, parse_records
+from windswarm.studies.conditions import METHODS, paper_ratio, parse_records, write_text
 from windswarm.studies.scores import field_scores, instants, interval, ratio_interval
 
 PAPER_UPDATES = 5_000_000
@@ -121,7 +121,7 @@ def write_csv(rows: list[BudgetRow], path: Path) -> None:
     for row in rows:
         values = [getattr(row, n) for n in names]
         lines.append(",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in values))
-    _atomic(path, "\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
 
 
 def write_markdown(rows: list[BudgetRow], path: Path) -> None:
@@ -155,7 +155,7 @@ def write_markdown(rows: list[BudgetRow], path: Path) -> None:
                 f"| {r.error:.3f} [{r.error_low:.3f}, {r.error_high:.3f}] "
                 f"| {r.ratio:.2f} [{r.ratio_low:.2f}, {r.ratio_high:.2f}] |"
             )
-    _atomic(path, "\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:

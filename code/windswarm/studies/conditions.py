@@ -23,7 +23,6 @@ are stacked from several records.
 from __future__ import annotations
 
 import argparse
-import os
 from collections import defaultdict
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ import numpy as np
 from windswarm.cli import command_help
 from windswarm.evaluation.results import ResultsError
 from windswarm.evaluation.table import PAPER_TABLE
+from windswarm.integrity import atomic_write_text
 from windswarm.studies.profiles import load_study
 from windswarm.studies.scores import field_scores, instants, interval, ratio_interval
 
@@ -131,11 +131,10 @@ def build_rows(
     return rows
 
 
-def _atomic(path: Path, text: str) -> None:
+def write_text(path: Path, text: str) -> None:
+    """Write a table atomically (temporary file, then rename), its folder created."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    atomic_write_text(path, text)
 
 
 def write_csv(rows: list[Row], path: Path) -> None:
@@ -150,7 +149,7 @@ def write_csv(rows: list[Row], path: Path) -> None:
                 for v in values.values()
             )
         )
-    _atomic(path, "\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
 
 
 def _cell(row: Row, ratio: bool) -> str:
@@ -195,7 +194,7 @@ def write_markdown(rows: list[Row], path: Path) -> None:
             f"| {_cell(r['observer'], False)} | **{_cell(r['full'], True)}** "
             f"| {_cell(r['mlp_base'], True)} | {full_mlp} |"
         )
-    _atomic(path, "\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
 
 
 def parse_records(items: list[str]) -> dict[tuple[str, str], list[str]]:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import os
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,7 @@ import yaml
 
 from windswarm.cli import command_help
 from windswarm.config import ConfigError, load_config, validate_config
+from windswarm.integrity import atomic_write_text
 
 ROBOT_SETS = ("all", "interior")
 
@@ -137,9 +137,7 @@ def budget_profile(study: dict[str, Any], model: str, base: dict[str, Any]) -> d
 
 def _write_yaml(profile: dict[str, Any], out: Path, header: str) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(header + yaml.safe_dump(profile, sort_keys=False))
-    os.replace(tmp, out)
+    atomic_write_text(out, header + yaml.safe_dump(profile, sort_keys=False))
 
 
 def main(argv: list[str] | None = None) -> int:
