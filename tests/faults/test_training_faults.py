@@ -84,7 +84,8 @@ def test_nan_weights_at_the_last_update_are_not_saved_and_the_resume_state_is_ke
 def interrupted_runs(tmp_path_factory, small_wind_dir):
     """A profile whose run saves every episode, and its uninterrupted run."""
     tmp = tmp_path_factory.mktemp("interrupted")
-    config = _profile(tmp, small_wind_dir, total_timesteps=320, checkpoint_every=80,
+    # long enough after the first save (step 80) that the signal always lands mid-run
+    config = _profile(tmp, small_wind_dir, total_timesteps=960, checkpoint_every=80,
                       update_ratio=0.25, eval_every=160, eval_envs=2)  # fmt: skip
     reference = tmp / "reference" / "seed0.pt"
     subprocess.run(_train(config, reference), check=True, capture_output=True)
@@ -123,5 +124,5 @@ def test_a_run_stopped_after_a_save_resumes_to_the_same_checkpoint_and_curves(
     assert "resumed" in rerun.stderr
     assert ckpt.sha256_file(out) == ckpt.sha256_file(reference)
     expected = _rows(reference.with_suffix(".csv"))
-    assert [int(r["global_step"]) for r in expected] == [80, 160, 240, 320]
+    assert [int(r["global_step"]) for r in expected] == list(range(80, 961, 80))
     assert _rows(curves) == expected  # every row, every column but the wall-clock rates

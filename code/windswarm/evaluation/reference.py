@@ -226,6 +226,17 @@ def check_main(argv: list[str] | None = None) -> int:
     return 1 if args.strict and any(not c.ok for c in checks) else 0
 
 
+def _profile_folders() -> list[Path]:
+    """The checkpoint folders of the profiles in ``config/`` (relative to the project)."""
+    from windswarm.config import CONFIG_DIR, PROJECT_ROOT, load_config
+
+    folders = []
+    for profile in sorted(CONFIG_DIR.glob("*.yaml")):
+        folder = Path(load_config(profile)["checkpoint_dir"])
+        folders += [folder, PROJECT_ROOT / folder]
+    return folders
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``windswarm ship-checkpoints``: write a new reference (``--write``)."""
     parser = argparse.ArgumentParser(**command_help("ship-checkpoints"))
@@ -244,8 +255,11 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
 
+    # another profile's checkpoint folder inside this one (checkpoints/smoke) is not shipped
+    nested = [d.resolve() for d in _profile_folders() if d.resolve() != folder.resolve()]
     shipped = sorted(p for p in folder.rglob("*") if p.suffix in (".pt", ".json", ".csv")
-                     and ".resume" not in p.name and p.name != REFERENCE_NAME)  # fmt: skip
+                     and ".resume" not in p.name and p.name != REFERENCE_NAME
+                     and not any(p.resolve().is_relative_to(d) for d in nested))  # fmt: skip
     reference = {}
     for path in sorted(args.results):
         entry = episode_errors(path)
