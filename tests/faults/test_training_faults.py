@@ -103,7 +103,10 @@ def test_a_run_stopped_after_a_save_resumes_to_the_same_checkpoint_and_curves(
     config, reference = interrupted_runs
     out = tmp_path / "full" / "seed0.pt"
     curves = out.with_suffix(".csv")
-    proc = subprocess.Popen(_train(config, out), stderr=subprocess.PIPE, text=True)
+    # a job started in the background (nohup ... &) inherits an ignored SIGINT: restore it
+    restore = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
+    proc = subprocess.Popen(_train(config, out), stderr=subprocess.PIPE, text=True,
+                            preexec_fn=restore)  # fmt: skip
     for line in proc.stderr:
         if line.startswith("saved"):  # the first periodic save, at global step 80
             proc.send_signal(sig)
