@@ -364,7 +364,7 @@ def study_learned_results():
     if "conditions" in STUDIES:
         out += [r for r in conditions_results() if r.startswith(f"{COND_DIR}/")]
     if "budget" in STUDIES:
-        out += [r for r in budget_results() if "/classical/" not in r]
+        out += budget_results()
     return sorted(set(r for r in out if "/classical/" not in r))
 
 

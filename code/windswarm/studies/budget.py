@@ -77,16 +77,15 @@ def build_rows(
     """
     if ("tracking", "0") not in records:
         raise ResultsError("budget-table: no record of tracking only (tracking:0:PATH)")
-    base, fields = _scores(records["tracking", "0"])
+    base, fields, _ = _scores(records["tracking", "0"])
     rows = []
     for (method, multiple), paths in sorted(
         records.items(), key=lambda kv: (kv[0][0], int(kv[0][1]))
     ):
-        x, ids = _scores(paths)
+        x, ids, attrs = _scores(paths)
         if not np.array_equal(ids, fields):
             raise ResultsError(f"{paths[0]}: other fields than tracking only's")
         updates, transitions = 0, 0
-        _, _, attrs = field_scores(paths[0])
         if int(multiple) > 0:
             updates, transitions = _updates(paths[0], attrs), int(attrs["global_step"])
         ratio = ratio_interval(x, base, reps, seed) if method != "tracking" else (1.0, 1.0, 1.0)
@@ -106,12 +105,14 @@ def build_rows(
     return rows
 
 
-def _scores(paths: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    parts, ids = [], None
+def _scores(paths: list[str]) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Scores of one method's records stacked over seeds, the fields, the first's attrs."""
+    parts, ids, first = [], None, None
     for path in paths:
-        x, ids, _ = field_scores(path)
+        x, ids, attrs = field_scores(path)
+        first = first or attrs
         parts.append(x)
-    return np.concatenate(parts, axis=0), ids
+    return np.concatenate(parts, axis=0), ids, first
 
 
 def write_csv(rows: list[BudgetRow], path: Path) -> None:
