@@ -36,12 +36,8 @@ train:
   eval_every: 7200
   eval_envs: 4
   num_threads: 1
-  # The shipped checkpoints predate the validation split: they trained on all 50 train
-  # fields and their curves are on the test fields. These two lines keep them valid (same
-  # config, same weights); delete both to hold out 5 validation fields (train.val_fields,
-  # never trained on) for the curves and design choices, then retrain (docs/statistics.md).
-  val_fields: 0
-  eval_split: test
+  # the schema's validation split: 5 of the 50 train fields are never trained on; they
+  # serve the curves and every design choice (docs/statistics.md)
 
 evaluation:
   episodes: 30  # 3 starts in each test field
@@ -51,7 +47,8 @@ evaluation:
   bootstrap_reps: 10000
 
 workflow:
-  # the studies of docs/studies.md (config/studies/*.yaml): their figures join `all`
+  # the studies of docs/studies.md (config/studies/*.yaml) that the `studies` target
+  # builds; `all` is the paper's pipeline alone (2 h on 2 cores)
   studies: [conditions, budget]
   train_seeds: [0, 1, 2]
   extra_seeds: [0]

@@ -60,13 +60,18 @@ rule evaluate_sensitivity_n:
         " --variables position_error --out {output.nc} > {log} 2>&1"
 
 
+CHECK_REFERENCE = (
+    "windswarm check-reference --checkpoint-dir {params.folder} --results {input.evals}"
+    " --report {output.report} 2>&1 | tee {log}"
+)
+
+
 rule check_reference:
     # fresh evaluations of the shipped checkpoints against the committed reference, within
     # the tolerance of windswarm.evaluation.reference; warns (report + log line), never
     # rewrites the reference (read by the command, not an input: no rule may rebuild it)
     input:
-        evals=lambda w: learned_results(PAPER_LEARNED + BEYOND)
-        + study_learned_results(),
+        evals=lambda w: learned_results(PAPER_LEARNED + BEYOND),
     output:
         report=f"{RESULTS}/reference_check.md",
     log:
@@ -74,8 +79,21 @@ rule check_reference:
     params:
         folder=CKPT,
     shell:
-        "windswarm check-reference --checkpoint-dir {params.folder} --results {input.evals}"
-        " --report {output.report} 2>&1 | tee {log}"
+        CHECK_REFERENCE
+
+
+rule check_reference_studies:
+    # the same for the studies' own checkpoints (the `studies` target)
+    input:
+        evals=lambda w: study_learned_results(),
+    output:
+        report=f"{RESULTS}/reference_check_studies.md",
+    log:
+        f"{RESULTS}/logs/check_reference_studies.log",
+    params:
+        folder=CKPT,
+    shell:
+        CHECK_REFERENCE
 
 
 rule first_reference:

@@ -391,12 +391,16 @@ def study_checkpoints():
 
 
 def studies_output():
-    """The studies' figures and tables that `all` builds (workflow.studies)."""
+    """The studies' figures and tables that the `studies` target builds (workflow.studies),
+    and their fresh evaluations checked against the committed reference."""
     out = {
         "conditions": ["figures/conditions.pdf", "figures/conditions_table.md"],
         "budget": ["figures/budget.pdf", "figures/budget_table.md"],
     }
-    return [path for study in STUDIES for path in out[study]]
+    paths = [path for study in STUDIES for path in out[study]]
+    if RECORDED_REFERENCE and STUDIES:
+        paths.append(f"{RESULTS}/reference_check_studies.md")
+    return paths
 
 
 rule study_runs:
