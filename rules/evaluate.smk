@@ -62,8 +62,9 @@ rule evaluate_sensitivity_n:
 
 CHECK_REFERENCE = (
     "windswarm check-reference --checkpoint-dir {params.folder} --results {input.evals}"
-    " --report {output.report} 2>&1 | tee {log}"
+    " {params.scope} --report {output.report} 2>&1 | tee {log}"
 )
+STUDY_FOLDERS = "conditions/ budget/"  # the studies' checkpoints, under checkpoint_dir
 
 
 rule check_reference:
@@ -78,6 +79,7 @@ rule check_reference:
         f"{RESULTS}/logs/check_reference.log",
     params:
         folder=CKPT,
+        scope=f"--exclude {STUDY_FOLDERS}",
     shell:
         CHECK_REFERENCE
 
@@ -92,6 +94,7 @@ rule check_reference_studies:
         f"{RESULTS}/logs/check_reference_studies.log",
     params:
         folder=CKPT,
+        scope=f"--only {STUDY_FOLDERS}",
     shell:
         CHECK_REFERENCE
 

@@ -25,7 +25,12 @@ wildcard_constraints:
     condition="|".join(COND["conditions"]),
 
 
+COMMON = COND.get("set", {})  # the keys every condition changes, 'ours' included
+BASELINE = "ours"
+
+
 def _changes(condition):
+    """The keys ``condition`` changes beyond the study's common ones."""
     return COND["conditions"][condition].get("set", {})
 
 
@@ -37,21 +42,46 @@ def skipped(condition, method):
     return method in COND["conditions"][condition].get("skip", [])
 
 
-def condition_result(condition, method, seed=None):
-    """Evaluation record of ``method`` under ``condition``.
+def _touches_simulator(changes):
+    return any(k.split(".")[0] in ("swarm", "evaluation") for k in changes)
 
-    A condition that changes nothing, or nothing ``method`` depends on, reuses the main
-    pipeline's record: a model it does not apply to, or a controller under a condition that
-    changes only training keys.
+
+def served_by(condition, method, learned=True):
+    """The condition whose run of ``method`` ``condition`` scores; None: the main pipeline's.
+
+    A condition without keys of its own (or a model it does not apply to) scores the
+    baseline's runs, and a controller the baseline's unless the condition changes the
+    simulator; the baseline is the main pipeline's run when the study has no common keys.
     """
-    changes = _changes(condition)
-    if seed is None:  # a classical controller: the simulator and the protocol only
-        if not any(k.split(".")[0] in ("swarm", "evaluation") for k in changes):
+    own = _changes(condition)
+    if learned:
+        if not own or method not in condition_models(condition):
+            condition = BASELINE
+        common = COMMON
+    else:
+        if not _touches_simulator(own):
+            condition = BASELINE
+        common = {k: v for k, v in COMMON.items() if _touches_simulator([k])}
+    if condition == BASELINE and not common:
+        return None
+    return condition
+
+
+def trains_models(condition):
+    """Whether ``condition`` trains models of its own (into checkpoints/conditions/...)."""
+    return any(served_by(condition, m) == condition for m in condition_models(condition))
+
+
+def condition_result(condition, method, seed=None):
+    """Evaluation record of ``method`` (a seed: a learned model) under ``condition``."""
+    source = served_by(condition, method, learned=seed is not None)
+    if seed is None:
+        if source is None:
             return f"{RESULTS}/eval/classical/{method}.nc"
-        return f"{COND_DIR}/{condition}/eval/classical/{method}.nc"
-    if not changes or method not in condition_models(condition):
+        return f"{COND_DIR}/{source}/eval/classical/{method}.nc"
+    if source is None:
         return f"{RESULTS}/eval/{method}/seed{seed}.nc"
-    return f"{COND_DIR}/{condition}/eval/{method}/seed{seed}.nc"
+    return f"{COND_DIR}/{source}/eval/{method}/seed{seed}.nc"
 
 
 def conditions_results():
@@ -375,7 +405,7 @@ def study_checkpoints():
         out += [
             f"{CKPT}/conditions/{c}/{m}/seed{s}.pt"
             for c in COND["conditions"]
-            if _changes(c)
+            if trains_models(c)
             for m in condition_models(c)
             if not skipped(c, m)
             for s in COND["seeds"]

@@ -44,6 +44,9 @@ rule train_sensitivity:
         f"{RESULTS}/benchmarks/train_sensitivity/full_{{team}}{{value}}__seed{{seed}}.tsv"
     wildcard_constraints:
         team="k|n",
+    # the n = 64..100 trainings take 2-3x an ablation model: starting them first keeps both
+    # cores busy to the end (the clean-clone run ended with 14 min of n = 81 alone)
+    priority: 1
     threads: 1
     resources:
         mem_mb=4000,

@@ -56,16 +56,16 @@ def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):
     assert jobs["evaluate_agent"] == 18
 
 
-def test_conditions_figure_trains_each_condition_and_reuses_the_default_models(workdir):
+def test_conditions_figure_trains_each_condition_and_its_own_baseline(workdir):
     jobs = plan(workdir, "figures/conditions.pdf")
-    # 7 factors x the full model (not batch) + 3 x the Base MLP (noise, batch, all as-run);
-    # 'ours' and 'interior' are the default models (train_agent), whose records every
-    # unaffected method reuses
-    assert jobs["train_condition"] == jobs["evaluate_condition"] == 10
-    assert jobs["train_agent"] == jobs["evaluate_agent"] == 2
+    # 7 factors x the full model (not batch) + 3 x the Base MLP (noise, batch, all as-run),
+    # and 'ours' for both: the study's common protocol (all 50 train fields) differs from the
+    # default profile's validation split, so its baseline is its own; 'interior' rescores it
+    assert jobs["train_condition"] == jobs["evaluate_condition"] == 12
+    assert "train_agent" not in jobs and "evaluate_agent" not in jobs
     assert jobs["evaluate_classical"] == 2  # tracking only and the observer, as in the default
     assert jobs["evaluate_condition_classical"] == 2 * 5  # the 5 conditions with a new simulator
-    assert jobs["study_profile_condition"] == 8
+    assert jobs["study_profile_condition"] == 9
 
 
 def test_budget_figure_runs_one_training_per_model_with_snapshots(workdir):
@@ -80,7 +80,18 @@ def test_shipped_study_checkpoints_are_evaluated_not_retrained(workdir):
     shutil.copytree(PROJECT_ROOT / "checkpoints", workdir / "checkpoints")
     jobs = plan(workdir, "figures/conditions.pdf")
     assert "train_condition" not in jobs and "train_agent" not in jobs
-    assert jobs["evaluate_condition"] == 10
+    assert jobs["evaluate_condition"] == 12
     jobs = plan(workdir, "figures/budget.pdf")
     assert not any(rule.startswith("train_budget") for rule in jobs)
     assert jobs["evaluate_budget"] == 7
+
+
+def test_all_is_the_paper_and_the_studies_have_their_own_target(workdir):
+    shutil.copytree(PROJECT_ROOT / "checkpoints", workdir / "checkpoints")
+    paper = plan(workdir, "all")
+    assert not any("condition" in rule or "budget" in rule for rule in paper)
+    assert paper["check_reference"] == 1 and "check_reference_studies" not in paper
+    studies = plan(workdir, "studies")
+    assert studies["check_reference_studies"] == 1 and "check_reference" not in studies
+    assert studies["make_conditions_table"] == studies["make_budget_table"] == 1
+    assert not any(rule.startswith("train") for rule in studies)

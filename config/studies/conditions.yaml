@@ -1,14 +1,18 @@
 # Conditions study (docs/studies.md): from our default conditions to the authors' as-run
 # ones, one factor at a time, then all of them together. Each condition is the base profile
 # with the listed dotted keys changed; the values are docs/fidelity.md's. The base is the
-# profile the workflow runs under (config/default.yaml for `snakemake --cores 2 all`).
+# profile the workflow runs under (config/default.yaml for `snakemake --cores 2 studies`).
 seeds: [0]
 models: [full, mlp_base]
+# the protocol every condition shares, 'ours' included: this release of the study trained
+# on all 50 train fields (it predates the validation split of the default profile) and is
+# scored on the 10 test fields; it makes no design choice, so the test fields are its place
+set: {train.val_fields: 0, train.eval_split: test}
 # skip: models a condition does not train in this release (the 2-core budget); the table
 # shows them as not run, never as the default model
 controllers: [tracking, observer]
 conditions:
-  ours:
+  ours:  # the baseline: every condition without keys of its own scores its records
     label: ours (default)
     set: {}
   noise:

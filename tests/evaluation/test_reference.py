@@ -54,6 +54,13 @@ def test_reference_is_written_only_with_write_and_checked_within_tolerance(
     # an evaluation missing, and a retrained checkpoint, are named as such
     assert cli([*check, "--results", *others]) == 0
     assert "| full/seed0.pt | not evaluated |" in report.read_text()
+    # a check of one part of the workflow leaves the other parts' entries out
+    mlp = [p for p in evals if "mlp_base" in p]
+    assert cli([*check, "--results", *mlp, "--only", "mlp_base/", "--strict"]) == 0
+    assert "full/" not in report.read_text()
+    assert cli([*check, "--results", *mlp, "--exclude", "full/", "--strict"]) == 0
+    assert cli([*check, "--results", *mlp, "--exclude", "mlp_base/", "--strict"]) == 1
+    assert "| full/seed0.pt | not evaluated |" in report.read_text()
     entry = json.loads(written)["full/seed1.pt"]
     retrained = reference.episode_errors(eval_files["full", 1])
     retrained["checkpoint_sha256"] = "0" * 64

@@ -118,6 +118,15 @@ def test_study_profiles_change_only_their_keys_and_name_a_wrong_one(tmp_path, ev
         condition_profile(bad, "noise", base)
     with pytest.raises(ConfigError, match="no condition 'wind'"):
         condition_profile(study, "wind", base)
+    # a study-wide protocol reaches every condition, the baseline included, and a
+    # condition's own keys win over it
+    pinned = _study(tmp_path, "set: {train.val_fields: 0, swarm.noise_position: 0.5}\n" + STUDY)
+    ours, noise = (condition_profile(pinned, c, base) for c in ("ours", "noise"))
+    assert ours["checkpoint_dir"] == f"{base['checkpoint_dir']}/conditions/ours"
+    assert ours["train"]["val_fields"] == noise["train"]["val_fields"] == 0
+    assert (ours["swarm"]["noise_position"], noise["swarm"]["noise_position"]) == (0.5, 0.1)
+    with pytest.raises(ConfigError, match="'set'"):
+        _study(tmp_path, "set: [train.val_fields]\n" + STUDY)
     runs = _study(tmp_path, "multiples: [1, 2, 4]\nruns: {full: {seeds: [0], up_to: 4}}\n")
     prof = budget_profile(runs, "full", base)
     steps = base["train"]["total_timesteps"]

@@ -57,10 +57,10 @@ def test_a_flipped_bit_in_the_weights_is_refused_at_load(copy, capsys, flip, val
     copy.write_bytes(data)
     flipped = torch.load(copy, weights_only=False)["state"]["actor"][TENSOR].flatten()[0]
     original = weight.flatten()[0]
-    if value == "exponent":  # 0.176 -> 6e37: NaN errors downstream
+    if value == "exponent":  # a value of order 1e37: NaN errors downstream
         assert abs(flipped) > 1e30
-    else:  # 0.176 -> 0.239: silently different numbers
-        assert 0 < abs(flipped - original) < 0.1
+    else:  # the top mantissa bit: a finite value off by less than itself, silently different
+        assert torch.isfinite(flipped) and 0 < abs(flipped - original) < abs(original)
     with pytest.raises(ckpt.CheckpointError, match="damaged or was changed") as err:
         ckpt.load_controller(copy)
     assert str(copy) in str(err.value) and str(ckpt.sidecar_path(copy)) in str(err.value)

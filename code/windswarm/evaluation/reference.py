@@ -153,10 +153,22 @@ def _compare_numbers(ours: dict, theirs: dict, episodes: list[str]) -> Check:
     )
 
 
-def check(folder: Path, results: list[str]) -> list[Check]:
-    """One :class:`Check` per checkpoint in the fresh ``results`` or the reference."""
+def check(
+    folder: Path, results: list[str], only: tuple[str, ...] = (), exclude: tuple[str, ...] = ()
+) -> list[Check]:
+    """One :class:`Check` per checkpoint in the fresh ``results`` or the reference.
+
+    ``only`` and ``exclude`` are prefixes of reference names (``conditions/``): a check of
+    one part of the workflow leaves the reference entries of the other parts out, instead
+    of reporting them as not evaluated.
+    """
     path = folder / REFERENCE_NAME
     reference = json.loads(path.read_text()) if path.is_file() else {}
+    reference = {
+        name: entry
+        for name, entry in reference.items()
+        if (not only or name.startswith(only)) and not (exclude and name.startswith(exclude))
+    }
     checks, seen = [], set()
     for result in sorted(results):
         fresh = episode_errors(result)
@@ -217,8 +229,14 @@ def check_main(argv: list[str] | None = None) -> int:
     parser.add_argument("--results", nargs="+", required=True, help="evaluations of checkpoints")
     parser.add_argument("--report", required=True, type=Path, help="Markdown report to write")
     parser.add_argument("--strict", action="store_true", help="exit 1 on any difference")
+    parser.add_argument(
+        "--only", nargs="+", default=[], help="check only reference entries under these folders"
+    )
+    parser.add_argument(
+        "--exclude", nargs="+", default=[], help="leave reference entries under these folders out"
+    )
     args = parser.parse_args(argv)
-    checks = check(args.checkpoint_dir, args.results)
+    checks = check(args.checkpoint_dir, args.results, tuple(args.only), tuple(args.exclude))
     args.report.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.report, report(checks, args.checkpoint_dir))
     line = summary(checks, args.checkpoint_dir)

@@ -49,6 +49,8 @@ def load_study(path: str | Path) -> dict[str, Any]:
     study = yaml.safe_load(path.read_text()) or {}
     if not isinstance(study, dict):
         raise ConfigError(f"{path}: a study is a mapping")
+    if not isinstance(study.get("set", {}), dict):
+        raise ConfigError(f"{path}: 'set' (the keys every run of the study changes) is a mapping")
     if "conditions" in study:
         for name, cond in study["conditions"].items():
             if not isinstance(cond, dict) or not isinstance(cond.get("set", {}), dict):
@@ -97,17 +99,18 @@ def _with_paths(profile: dict[str, Any], name: str, checkpoints: str, results: s
 def condition_profile(
     study: dict[str, Any], condition: str, base: dict[str, Any]
 ) -> dict[str, Any]:
-    """The profile of ``condition``: the profile ``base`` with the condition's keys changed.
+    """The profile of ``condition``: the profile ``base`` with the study's common keys
+    (its top-level ``set``) and then the condition's own keys changed.
 
-    A condition that changes nothing keeps the base's checkpoint folder, so its models are
-    the base's own (the shipped ones); every other condition trains into
+    A condition that changes nothing, with no common keys either, keeps the base's
+    checkpoint folder, so its models are the base's own; every other condition trains into
     ``<checkpoint_dir>/conditions/<name>``.
     """
     if condition not in study["conditions"]:
         raise ConfigError(
             f"{study['path']}: no condition {condition!r}; choose {sorted(study['conditions'])}"
         )
-    changes = study["conditions"][condition].get("set", {})
+    changes = {**study.get("set", {}), **study["conditions"][condition].get("set", {})}
     profile = override(base, changes, f"{study['path']}: conditions.{condition}")
     ckpts = base["checkpoint_dir"]
     if changes:
