@@ -81,7 +81,7 @@ SMOKE_DIR = os.environ.get("WINDSWARM_SMOKE_DIR")
 @pytest.mark.skipif(
     not SMOKE_DIR,
     reason="needs a finished smoke run: WINDSWARM_SMOKE_DIR=<its working directory> "
-    "(.ci/run sets it after `snakemake --profile config/smoke all`)",
+    "(.ci/run sets it after `snakemake --profile config/smoke all studies`)",
 )
 def test_smoke_report_has_every_figure_and_table(tmp_path):
     workdir = Path(SMOKE_DIR).resolve()
