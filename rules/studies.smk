@@ -69,7 +69,9 @@ def served_by(condition, method, learned=True):
 
 def trains_models(condition):
     """Whether ``condition`` trains models of its own (into checkpoints/conditions/...)."""
-    return any(served_by(condition, m) == condition for m in condition_models(condition))
+    return any(
+        served_by(condition, m) == condition for m in condition_models(condition)
+    )
 
 
 def condition_result(condition, method, seed=None):
