@@ -89,7 +89,7 @@ def test_smoke_report_has_every_figure_and_table(tmp_path):
     snakemake = shutil.which("snakemake") or f"{sys.executable} -m snakemake"
     cmd = [*snakemake.split(), "--snakefile", str(PROJECT_ROOT / "Snakefile"),
            "--directory", str(workdir), f"--configfile={PROJECT_ROOT / 'config' / 'smoke.yaml'}",
-           "--report", str(report), "all"]  # fmt: skip
+           "--report", str(report), "all", "studies"]  # fmt: skip
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     description = "report:" in (PROJECT_ROOT / "Snakefile").read_text()
