@@ -80,3 +80,15 @@ def test_more_episodes_than_the_reference_is_a_protocol_change():
     assert reference.compare_entry("m", {**ref, "episode_seed": 2}, ref).status == (
         "protocol changed"
     )
+
+
+def test_a_folder_inside_another_profiles_folder_ships_its_own_files(
+    eval_files, checkpoints, monkeypatch
+):
+    # checkpoints/smoke lies inside checkpoints: only folders inside it are left out
+    folder = checkpoints["full", 0].parents[1]
+    monkeypatch.setattr(reference, "_profile_folders", lambda: [folder.parent, folder])
+    ship = ["ship-checkpoints", "--write", "--checkpoint-dir", str(folder)]
+    assert cli([*ship, "--results", *_learned(eval_files)]) == 0
+    listed = (folder / "SHA256SUMS").read_text()
+    assert "full/seed0.pt" in listed and "mlp_base/seed0.pt" in listed

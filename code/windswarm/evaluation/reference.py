@@ -274,7 +274,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     # another profile's checkpoint folder inside this one (checkpoints/smoke) is not shipped
-    nested = [d.resolve() for d in _profile_folders() if d.resolve() != folder.resolve()]
+    # (only folders strictly inside it: checkpoints/smoke itself lies inside checkpoints)
+    nested = [
+        d.resolve()
+        for d in _profile_folders()
+        if d.resolve() != folder.resolve() and d.resolve().is_relative_to(folder.resolve())
+    ]
     shipped = sorted(p for p in folder.rglob("*") if p.suffix in (".pt", ".json", ".csv")
                      and ".resume" not in p.name and p.name != REFERENCE_NAME
                      and not any(p.resolve().is_relative_to(d) for d in nested))  # fmt: skip
