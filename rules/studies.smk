@@ -57,14 +57,12 @@ def served_by(condition, method, learned=True):
     if learned:
         if not own or method not in condition_models(condition):
             condition = BASELINE
-        common = COMMON
+        baseline_is_main = not COMMON
     else:
         if not _touches_simulator(own):
             condition = BASELINE
-        common = {k: v for k, v in COMMON.items() if _touches_simulator([k])}
-    if condition == BASELINE and not common:
-        return None
-    return condition
+        baseline_is_main = not _touches_simulator(COMMON)
+    return None if condition == BASELINE and baseline_is_main else condition
 
 
 def trains_models(condition):
@@ -77,13 +75,10 @@ def trains_models(condition):
 def condition_result(condition, method, seed=None):
     """Evaluation record of ``method`` (a seed: a learned model) under ``condition``."""
     source = served_by(condition, method, learned=seed is not None)
+    folder = f"{RESULTS}/eval" if source is None else f"{COND_DIR}/{source}/eval"
     if seed is None:
-        if source is None:
-            return f"{RESULTS}/eval/classical/{method}.nc"
-        return f"{COND_DIR}/{source}/eval/classical/{method}.nc"
-    if source is None:
-        return f"{RESULTS}/eval/{method}/seed{seed}.nc"
-    return f"{COND_DIR}/{source}/eval/{method}/seed{seed}.nc"
+        return f"{folder}/classical/{method}.nc"
+    return f"{folder}/{method}/seed{seed}.nc"
 
 
 def conditions_results():
