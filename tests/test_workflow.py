@@ -58,14 +58,15 @@ def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):
 
 def test_conditions_figure_trains_each_condition_and_its_own_baseline(workdir):
     jobs = plan(workdir, "figures/conditions.pdf")
-    # 7 factors x the full model (not batch) + 3 x the Base MLP (noise, batch, all as-run),
-    # and 'ours' for both: the study's common protocol (all 50 train fields) differs from the
-    # default profile's validation split, so its baseline is its own; 'interior' rescores it
-    assert jobs["train_condition"] == jobs["evaluate_condition"] == 12
+    # 9 trained conditions x the full model + 7 x the Base MLP (sum and layers change only the
+    # graph), and 'ours' for both: the study's common protocol (all 50 train fields) differs
+    # from the default profile's validation split, so its baseline is its own; 'interior'
+    # rescores it
+    assert jobs["train_condition"] == jobs["evaluate_condition"] == 18
     assert "train_agent" not in jobs and "evaluate_agent" not in jobs
     assert jobs["evaluate_classical"] == 2  # tracking only and the observer, as in the default
     assert jobs["evaluate_condition_classical"] == 2 * 5  # the 5 conditions with a new simulator
-    assert jobs["study_profile_condition"] == 9
+    assert jobs["study_profile_condition"] == 10
 
 
 def test_budget_figure_runs_one_training_per_model_with_snapshots(workdir):
@@ -80,7 +81,7 @@ def test_shipped_study_checkpoints_are_evaluated_not_retrained(workdir):
     shutil.copytree(PROJECT_ROOT / "checkpoints", workdir / "checkpoints")
     jobs = plan(workdir, "figures/conditions.pdf")
     assert "train_condition" not in jobs and "train_agent" not in jobs
-    assert jobs["evaluate_condition"] == 12
+    assert jobs["evaluate_condition"] == 18
     jobs = plan(workdir, "figures/budget.pdf")
     assert not any(rule.startswith("train_budget") for rule in jobs)
     assert jobs["evaluate_budget"] == 7

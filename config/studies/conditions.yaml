@@ -8,8 +8,8 @@ models: [full, mlp_base]
 # on all 50 train fields (it predates the validation split of the default profile) and is
 # scored on the 10 test fields; it makes no design choice, so the test fields are its place
 set: {train.val_fields: 0, train.eval_split: test}
-# skip: models a condition does not train in this release (the 2-core budget); the table
-# shows them as not run, never as the default model
+# skip: [model, ...] leaves a model out of one condition; the table then shows it as not
+# run, never as the default model (every model runs in this release)
 controllers: [tracking, observer]
 conditions:
   ours:  # the baseline: every condition without keys of its own scores its records
@@ -21,29 +21,26 @@ conditions:
   pressure:
     label: dynamic pressure sensed
     set: {swarm.pressure_model: dynamic}
-    skip: [mlp_base]
   reward:
     label: reward −1000 ‖e‖₂
     set: {swarm.reward_norm: l2, swarm.reward_scale: 1000.0}
-    skip: [mlp_base]
   sum:
     label: sum aggregation (paper text)
     set: {train.aggregation: sum}
     models: [full]  # the MLPs have no neighbour term
-  # 3 graph layers alone (train.graph_layers: 3) is not run in this release (the 2-core
-  # budget); all as-run includes it
+  layers:
+    label: 3 graph layers
+    set: {train.graph_layers: 3}
+    models: [full]  # the MLPs have no graph layers
   entropy:
     label: target entropy -13
     set: {train.target_entropy: -13.0}
-    skip: [mlp_base]
   batch:
     label: batch 204 (1024 // sqrt(n))
     set: {train.batch_size: null}
-    skip: [full]  # 3x the cost of a default model; all as-run includes it
   x_sim:
     label: x_sim from the true state
     set: {swarm.prediction_state: true_state}
-    skip: [mlp_base]
   interior:
     label: 9 interior robots scored
     set: {}
