@@ -73,6 +73,11 @@ def test_conditions_table_ratio_is_the_ratio_of_the_means_with_its_interval(tmp_
     assert full.seeds == 2 and track.seeds == 1 and full.fields == 2
     assert full.ratio == pytest.approx(full.error / track.error)
     assert full.ratio_low <= full.ratio <= full.ratio_high
+    # the paper's ordering: full over Base MLP, paired over the same fields, on the full row only
+    mlp = by["ours", "mlp_base"]
+    assert full.vs_mlp == pytest.approx(full.error / mlp.error)
+    assert full.vs_mlp_low <= full.vs_mlp <= full.vs_mlp_high
+    assert np.isnan(mlp.vs_mlp) and np.isnan(track.vs_mlp)
     assert by["interior", "full"].robots == "interior"
     assert by["interior", "full"].error != pytest.approx(by["ours", "full"].error)
     conditions.write_markdown(rows, tmp_path / "t.md")
@@ -87,6 +92,8 @@ def test_conditions_table_ratio_is_the_ratio_of_the_means_with_its_interval(tmp_
     conditions.write_markdown(rows, tmp_path / "t.md")
     assert "| noise | all |" in (tmp_path / "t.md").read_text()
     assert "not run" in (tmp_path / "t.md").read_text()
+    noise_full = next(r for r in rows if (r.condition, r.method) == ("noise", "full"))
+    assert np.isnan(noise_full.vs_mlp)  # no Base MLP trained under noise: no ordering claimed
     del records["interior", "observer"]
     with pytest.raises(ResultsError, match=r"condition 'interior': no record for \['observer'\]"):
         conditions.build_rows(study, records, reps=300, allow_missing=True)

@@ -63,6 +63,10 @@ class Row:
     ratio: float = float("nan")
     ratio_low: float = float("nan")
     ratio_high: float = float("nan")
+    # the full model's row only: its error over the Base MLP's, paired over the fields
+    vs_mlp: float = float("nan")
+    vs_mlp_low: float = float("nan")
+    vs_mlp_high: float = float("nan")
     instants: str = ""
     source: str = ""
 
@@ -123,6 +127,10 @@ def build_rows(
                 row.ratio, row.ratio_low, row.ratio_high = ratio_interval(
                     x, base_scores, reps, seed
                 )
+            if method == "full" and "mlp_base" in scores:  # the paper's ordering, with its CI
+                row.vs_mlp, row.vs_mlp_low, row.vs_mlp_high = ratio_interval(
+                    x, scores["mlp_base"][0], reps, seed
+                )
             rows.append(row)
         for method in skip:  # not run: a row of NaN, shown as such
             nan = float("nan")
@@ -160,6 +168,12 @@ def _cell(row: Row, ratio: bool) -> str:
     return f"{row.error:.3f} [{row.error_low:.3f}, {row.error_high:.3f}]"
 
 
+def _vs_mlp_cell(row: Row) -> str:
+    if np.isnan(row.vs_mlp):
+        return "—"
+    return f"{row.vs_mlp:.2f} [{row.vs_mlp_low:.2f}, {row.vs_mlp_high:.2f}]"
+
+
 def write_markdown(rows: list[Row], path: Path) -> None:
     """The table a reader reads: errors, then ratios to tracking only."""
     by = defaultdict(dict)
@@ -186,13 +200,11 @@ def write_markdown(rows: list[Row], path: Path) -> None:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in by.values():
-        full_mlp = r["full"].error / r["mlp_base"].error
-        full_mlp = "—" if np.isnan(full_mlp) else f"{full_mlp:.2f}"
         lines.append(
             f"| {r['full'].label} | {r['full'].robots} | {_cell(r['full'], False)} "
             f"| {_cell(r['mlp_base'], False)} | {_cell(r['tracking'], False)} "
             f"| {_cell(r['observer'], False)} | **{_cell(r['full'], True)}** "
-            f"| {_cell(r['mlp_base'], True)} | {full_mlp} |"
+            f"| {_cell(r['mlp_base'], True)} | {_vs_mlp_cell(r['full'])} |"
         )
     write_text(path, "\n".join(lines) + "\n")
 
