@@ -45,19 +45,26 @@ rule evaluate_sensitivity_k:
 
 
 rule evaluate_sensitivity_n:
+    # one job per trained team size evaluates it at every test size: one process loads
+    # the winds once (64 jobs of 17 s, most of it start-up, became 8)
     input:
         eval_winds(),
         ckpt=lambda w: sensitivity_checkpoint("n", w.ntrain, w.seed),
     output:
-        nc=f"{RESULTS}/eval/sensitivity_n/train{{ntrain}}/test{{ntest}}/seed{{seed}}.nc",
+        nc=expand(
+            f"{RESULTS}/eval/sensitivity_n/train{{{{ntrain}}}}/test{{ntest}}/seed{{{{seed}}}}.nc",
+            ntest=EVAL["n_values"],
+        ),
     log:
-        f"{RESULTS}/logs/evaluate_sensitivity_n/train{{ntrain}}_test{{ntest}}__seed{{seed}}.log",
+        f"{RESULTS}/logs/evaluate_sensitivity_n/train{{ntrain}}__seed{{seed}}.log",
     params:
         config=PROFILE,
+        n=" ".join(str(n) for n in EVAL["n_values"]),
+        names=lambda w: " ".join(f"train{w.ntrain}_test{n}" for n in EVAL["n_values"]),
     shell:
         "windswarm evaluate --config {params.config} --method full --checkpoint {input.ckpt}"
-        " --n {wildcards.ntest} --name train{wildcards.ntrain}_test{wildcards.ntest}"
-        " --variables position_error --out {output.nc} > {log} 2>&1"
+        " --n {params.n} --name {params.names} --variables position_error"
+        " --out {output.nc} > {log} 2>&1"
 
 
 CHECK_REFERENCE = (

@@ -42,6 +42,6 @@ set-resources:
   evaluate_agent:
     runtime: 60
     mem_mb: 8000
-  evaluate_sensitivity_n:
-    runtime: 120
+  evaluate_sensitivity_n:  # one trained team size at every test size: 8 evaluations
+    runtime: 600
     mem_mb: 16000

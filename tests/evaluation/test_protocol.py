@@ -92,6 +92,27 @@ def test_sensitivity_overrides_and_name(eval_profile, checkpoints, tmp_path):
     assert evaluate([*argv, "--variables", "drag_magnitude", "--out", str(out)]) == 2
 
 
+def test_several_team_sizes_in_one_call_equal_one_call_each(
+    eval_profile, checkpoints, tmp_path, capsys
+):
+    argv = ["--config", eval_profile, "--method", "full", "--checkpoint"]
+    argv += [str(checkpoints["full", 0]), "--variables", "position_error"]
+    sweep = [tmp_path / "sweep4.nc", tmp_path / "sweep9.nc"]
+    names = ["--name", "full_test4", "full_test9"]
+    assert evaluate([*argv, "--n", "4", "9", *names, "--out", *map(str, sweep)]) == 0
+    for n, path in zip((4, 9), sweep, strict=True):
+        alone = tmp_path / f"alone{n}.nc"
+        assert evaluate([*argv, "--n", str(n), "--name", f"full_test{n}", "--out", str(alone)]) == 0
+        with xr.open_dataset(path) as a, xr.open_dataset(alone) as b:
+            assert a.sizes["robot"] == n and a.attrs["name"] == f"full_test{n}"
+            xr.testing.assert_identical(a.load(), b.load())
+    capsys.readouterr()
+    # every team size needs its own file and name
+    assert evaluate([*argv, "--n", "4", "9", "--out", str(sweep[0])]) == 2
+    assert "2 team size(s) (--n) need as many --out" in capsys.readouterr().err
+    assert evaluate([*argv, "--n", "4", "9", "--name", "a", "--out", *map(str, sweep)]) == 2
+
+
 def test_command_errors_are_named(eval_profile, checkpoints, small_wind_dir, tmp_path, capsys):
     out = ["--out", str(tmp_path / "x.nc")]
     full = str(checkpoints["full", 0])

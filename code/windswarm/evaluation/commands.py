@@ -16,7 +16,11 @@ one method and writes its record (netCDF):
   a ``CompensationController``.
 
 ``--n`` and ``--k`` vary the team for the sensitivity experiments, ``--name`` sets the
-name the tables and figures group the file under (default: the method's name).
+name the tables and figures group the file under (default: the method's name). Several
+``--n`` values run one evaluation each in one process, which loads the winds once, and
+take as many ``--out`` files and ``--name`` values: ``--n 9 16 --name a b --out a.nc
+b.nc`` writes the files that ``--n 9 --name a --out a.nc`` and ``--n 16 --name b --out
+b.nc`` write, bit for bit.
 
 ``windswarm export-results`` writes the compact per-episode results of evaluation files
 (:func:`windswarm.evaluation.results.write_compact`), e.g. the shipped methods' into
@@ -52,15 +56,25 @@ def _parser() -> argparse.ArgumentParser:
         "that loads a network not in agents/registry.py (with --checkpoint)",
     )
     p.add_argument("--checkpoint", type=Path, help="the trained model (learned methods only)")
-    p.add_argument("--out", required=True, type=Path, help="netCDF file to write")
-    p.add_argument("--name", help="name of the result in tables and figures (default: method)")
+    p.add_argument(
+        "--out", required=True, type=Path, nargs="+", help="netCDF file to write (one per --n)"
+    )
+    p.add_argument(
+        "--name", nargs="+", help="name of the result in tables and figures (default: method)"
+    )
     p.add_argument(
         "--train-seed",
         type=int,
         help="training seed of your own learned controller (default: its train_seed "
         "attribute, else 0)",
     )
-    p.add_argument("--n", type=int, help="robots per team (default: evaluation.n)")
+    p.add_argument(
+        "--n",
+        type=int,
+        nargs="+",
+        help="robots per team (default: evaluation.n); several: one evaluation each, in one "
+        "process that loads the winds once, with as many --out files and --name values",
+    )
     p.add_argument("--k", type=int, help="neighbours per robot (default: evaluation.k)")
     p.add_argument("--data-dir", type=Path, help="wind dataset (default: the profile's wind_dir)")
     p.add_argument(
@@ -164,13 +178,16 @@ def _check_own_name(controller, source: str) -> None:
         )
 
 
-def evaluate(argv: list[str]) -> int:
-    """Entry point of ``windswarm evaluate``; returns the exit code."""
-    args = _parser().parse_args(argv)
+def _controller(args, cfg, profile_swarm):
+    """The controller of ``--method`` / ``--factory``, its simulator settings, seed and attributes.
+
+    Raises
+    ------
+    ValueError, OSError, CheckpointError
+        Naming the argument or file at fault.
+    """
     from windswarm.agents.registry import MODELS
     from windswarm.evaluation import protocol
-    from windswarm.evaluation.results import time_index
-    from windswarm.evaluation.run import evaluate_controller, settings
     from windswarm.swarm.controllers import (
         CONTROLLERS,
         CompensationController,
@@ -179,101 +196,124 @@ def evaluate(argv: list[str]) -> int:
     )
     from windswarm.training import checkpoint as ckpt
 
+    method, attrs, train_seed = args.method, {}, 0
+    if (method is None) == (args.factory is None):
+        raise ValueError("give --method, or --factory with --checkpoint")
+    if args.factory is not None:
+        if args.checkpoint is None:
+            raise ValueError(f"--factory {args.factory} needs --checkpoint")
+        build = import_object(args.factory, "--factory")
+        try:
+            controller = build(args.checkpoint)
+        except Exception as exc:  # the user's code: report it, naming the factory
+            raise ValueError(
+                f"--factory {args.factory}({args.checkpoint}) failed: {type(exc).__name__}: {exc}"
+            ) from exc
+        if not isinstance(controller, CompensationController):
+            raise ValueError(
+                f"--factory {args.factory} returned {type(controller).__name__}, "
+                "not a CompensationController"
+            )
+        _check_own_name(controller, f"--factory {args.factory}")
+        prev = bool(controller.state_prev_compensation)
+        swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, prev)
+        train_seed = getattr(controller, "train_seed", 0)
+        attrs.update(
+            controller=f"factory {args.factory}",
+            checkpoint=str(args.checkpoint),
+            checkpoint_sha256=ckpt.sha256_file(args.checkpoint) or "",
+        )
+    elif method in MODELS:
+        controller, swarm_cfg, train_seed, attrs = _checkpoint_method(
+            args, method, profile_swarm, cfg
+        )
+    elif method in CONTROLLERS or ":" in method:
+        if args.checkpoint is not None:
+            raise ValueError(f"{method} takes no --checkpoint (a network of your own: --factory)")
+        cls = resolve_controller(method, "--method")
+        swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, cls.state_prev_compensation)
+        controller = cls.from_config(swarm_cfg)
+        if method not in CONTROLLERS:
+            _check_own_name(controller, method)
+        train_seed = getattr(controller, "train_seed", 0)
+        attrs["controller"] = method
+    else:
+        choices = ", ".join((*CONTROLLERS, *MODELS))
+        raise ValueError(
+            f"unknown method {method!r}; choose one of {choices}, or an import path "
+            "package.module:Class of your own CompensationController"
+        )
+    if args.train_seed is not None:
+        train_seed = args.train_seed
+    return controller, swarm_cfg, train_seed, attrs
+
+
+def evaluate(argv: list[str]) -> int:
+    """Entry point of ``windswarm evaluate``; returns the exit code."""
+    args = _parser().parse_args(argv)
+    from windswarm.agents.registry import MODELS
+    from windswarm.evaluation import protocol
+    from windswarm.evaluation.results import time_index
+    from windswarm.evaluation.run import evaluate_controller, load_protocol_winds, settings
+    from windswarm.training import checkpoint as ckpt
+
+    team_sizes = args.n or [None]
+    names = args.name or [None] * len(team_sizes)
+    if len(args.out) != len(team_sizes) or len(names) != len(team_sizes):
+        _log(
+            f"windswarm evaluate: {len(team_sizes)} team size(s) (--n) need as many --out "
+            f"files and --name values; got {len(args.out)} --out and {len(args.name or [])} "
+            "--name"
+        )
+        return 2
     try:
         config = load_config(args.config)
-        cfg, profile_swarm = settings(config, args.n, args.k)
+        runs = [settings(config, n, args.k) for n in team_sizes]
     except (ConfigError, ValueError, TypeError) as exc:
         _log(f"windswarm evaluate: {exc}")
         return 2
-
-    method, attrs, train_seed = args.method, {}, 0
-    try:
-        if (method is None) == (args.factory is None):
-            raise ValueError("give --method, or --factory with --checkpoint")
-        if args.factory is not None:
-            if args.checkpoint is None:
-                raise ValueError(f"--factory {args.factory} needs --checkpoint")
-            build = import_object(args.factory, "--factory")
-            try:
-                controller = build(args.checkpoint)
-            except Exception as exc:  # the user's code: report it, naming the factory
-                raise ValueError(
-                    f"--factory {args.factory}({args.checkpoint}) failed: "
-                    f"{type(exc).__name__}: {exc}"
-                ) from exc
-            if not isinstance(controller, CompensationController):
-                raise ValueError(
-                    f"--factory {args.factory} returned {type(controller).__name__}, "
-                    "not a CompensationController"
-                )
-            _check_own_name(controller, f"--factory {args.factory}")
-            prev = bool(controller.state_prev_compensation)
-            swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, prev)
-            train_seed = getattr(controller, "train_seed", 0)
-            attrs.update(
-                controller=f"factory {args.factory}",
-                checkpoint=str(args.checkpoint),
-                checkpoint_sha256=ckpt.sha256_file(args.checkpoint) or "",
-            )
-        elif method in MODELS:
-            controller, swarm_cfg, train_seed, attrs = _checkpoint_method(
-                args, method, profile_swarm, cfg
-            )
-        elif method in CONTROLLERS or ":" in method:
-            if args.checkpoint is not None:
-                raise ValueError(
-                    f"{method} takes no --checkpoint (a network of your own: --factory)"
-                )
-            cls = resolve_controller(method, "--method")
-            swarm_cfg = protocol.protocol_swarm(profile_swarm, cfg, cls.state_prev_compensation)
-            controller = cls.from_config(swarm_cfg)
-            if method not in CONTROLLERS:
-                _check_own_name(controller, method)
-            train_seed = getattr(controller, "train_seed", 0)
-            attrs["controller"] = method
-        else:
-            choices = ", ".join((*CONTROLLERS, *MODELS))
-            raise ValueError(
-                f"unknown method {method!r}; choose one of {choices}, or an import path "
-                "package.module:Class of your own CompensationController"
-            )
-        if args.train_seed is not None:
-            train_seed = args.train_seed
-    except (ValueError, OSError, ckpt.CheckpointError) as exc:
-        _log(f"windswarm evaluate: {exc}")
-        return 2
-
     variables = tuple(args.variables or protocol.RECORDED)
     if "position_error" not in variables or set(variables) - set(protocol.RECORDED):
         choices = ", ".join(protocol.RECORDED)
         _log(f"windswarm evaluate: --variables: position_error and any of {choices}")
         return 2
-    ds = evaluate_controller(
-        controller,
-        config,
-        data_dir=args.data_dir,
-        cfg=cfg,
-        swarm_cfg=swarm_cfg,
-        method=controller.name if method not in MODELS else method,
-        train_seed=int(train_seed),
-        attrs=attrs,
-        variables=variables,
-    )
-    if args.name:
-        ds.attrs["name"] = args.name
-    protocol.write(ds, args.out)
 
-    err = ds["position_error"].isel(method=0, seed=0).mean(("robot", "episode")).values  # (T,) m
-    time = ds["time"].values
-    marks = []
-    for t in cfg.table_times:
-        if t <= time[-1] + swarm_cfg.dt:
-            marks.append(f"{t:g} s {err[time_index(time, t)]:.3f}")
-    print(
-        f"{ds.attrs['name']} (seed {train_seed}, n {swarm_cfg.n}, k {ds.attrs['k']}): mean "
-        f"position error {err.mean():.4f} m over {cfg.episodes} episodes; " + ", ".join(marks)
-    )
-    print(f"wrote {args.out}")
+    winds = None  # loaded once for every team size: the fields do not depend on n
+    for (cfg, profile_swarm), out, name in zip(runs, args.out, names, strict=True):
+        try:
+            controller, swarm_cfg, train_seed, attrs = _controller(args, cfg, profile_swarm)
+        except (ValueError, OSError, ckpt.CheckpointError) as exc:
+            _log(f"windswarm evaluate: {exc}")
+            return 2
+        if winds is None:
+            winds = load_protocol_winds(config, cfg, args.data_dir)
+        ds = evaluate_controller(
+            controller,
+            config,
+            data_dir=args.data_dir,
+            cfg=cfg,
+            swarm_cfg=swarm_cfg,
+            method=controller.name if args.method not in MODELS else args.method,
+            train_seed=int(train_seed),
+            attrs=attrs,
+            variables=variables,
+            winds=winds,
+        )
+        if name:
+            ds.attrs["name"] = name
+        protocol.write(ds, out)
+
+        err = ds["position_error"].isel(method=0, seed=0).mean(("robot", "episode")).values
+        time = ds["time"].values
+        marks = []
+        for t in cfg.table_times:
+            if t <= time[-1] + swarm_cfg.dt:
+                marks.append(f"{t:g} s {err[time_index(time, t)]:.3f}")
+        print(
+            f"{ds.attrs['name']} (seed {train_seed}, n {swarm_cfg.n}, k {ds.attrs['k']}): mean "
+            f"position error {err.mean():.4f} m over {cfg.episodes} episodes; " + ", ".join(marks)
+        )
+        print(f"wrote {out}")
     return 0
 
 

@@ -21,7 +21,6 @@ No randomness and no I/O here; the bootstrap lives in :mod:`.bootstrap`.
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
 
 IQM_CUT = 0.25  # fraction trimmed from each end by the interquartile mean
 
@@ -112,6 +111,9 @@ def t_interval(
             f"t_interval is over the episodes of one seed; got {scores.shape[0]} seeds "
             "(use the bootstrap across seeds)"
         )
+    # imported here: scipy.stats costs about 1 s at start-up, paid by every evaluation job
+    from scipy import stats
+
     x = scores[0]
     n = x.shape[0]
     mean = x.mean(axis=0)

@@ -14,6 +14,7 @@ shipped methods' results (:func:`windswarm.evaluation.results.combine`)::
 .. autosummary::
 
    settings              the profile's evaluation and swarm sections, with n/k overrides
+   load_protocol_winds   the fields of ``evaluation.split``, to share between evaluations
    evaluate_controller   profile + controller -> the protocol's record (xarray.Dataset)
 """
 
@@ -32,6 +33,7 @@ from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.controllers import CompensationController
 from windswarm.swarm.winds import load_wind_split
 from windswarm.training import checkpoint as ckpt
+from windswarm.wind.sampler import WindBank
 
 
 def _profile(config: dict[str, Any] | str | Path) -> dict[str, Any]:
@@ -55,6 +57,31 @@ def settings(
     return cfg, section(config, "swarm", SwarmConfig)
 
 
+def _device(cfg: protocol.EvalConfig) -> str:
+    return cfg.device if cfg.device == "cpu" or torch.cuda.is_available() else "cpu"
+
+
+def load_protocol_winds(
+    config: dict[str, Any] | str | Path,
+    cfg: protocol.EvalConfig | None = None,
+    data_dir: str | Path | None = None,
+) -> WindBank:
+    """The fields of ``evaluation.split`` on the protocol's device.
+
+    Load them once and pass them as ``winds`` to several :func:`evaluate_controller` calls
+    of one profile (e.g. every team size of a sensitivity sweep): the fields depend on the
+    split, not on ``n`` or ``k``.
+    """
+    config = _profile(config)
+    cfg = cfg or settings(config)[0]
+    data_dir = Path(data_dir or config["wind_dir"])
+    # the validation split is the training's (train.val_fields of the recorded train fields)
+    val_fields = int(config.get("train", {}).get("val_fields", 0))
+    return load_wind_split(
+        data_dir, cfg.split, _device(cfg), val_fields, int(config.get("seed", 0))
+    )
+
+
 def evaluate_controller(
     controller: CompensationController,
     config: dict[str, Any] | str | Path,
@@ -66,6 +93,7 @@ def evaluate_controller(
     train_seed: int = 0,
     attrs: dict[str, Any] | None = None,
     variables: tuple[str, ...] = tuple(protocol.RECORDED),
+    winds: WindBank | None = None,
 ) -> xr.Dataset:
     """Run ``controller`` on the frozen protocol of the profile ``config``.
 
@@ -90,6 +118,9 @@ def evaluate_controller(
         Extra global attributes.
     variables : tuple of str
         Recorded variables to keep.
+    winds : WindBank, optional
+        The fields of ``evaluation.split`` from :func:`load_protocol_winds` (default: loaded
+        here).
 
     Returns
     -------
@@ -104,13 +135,12 @@ def evaluate_controller(
         cfg = cfg or cfg_default
         prev = bool(getattr(controller, "state_prev_compensation", False))
         swarm_cfg = swarm_cfg or protocol.protocol_swarm(profile_swarm, cfg, prev)
-    device = cfg.device if cfg.device == "cpu" or torch.cuda.is_available() else "cpu"
+    device = _device(cfg)
     data_dir = Path(data_dir or config["wind_dir"])
     if cfg.num_threads > 0:
         torch.set_num_threads(cfg.num_threads)
-    # the validation split is the training's (train.val_fields of the recorded train fields)
-    val_fields = int(config.get("train", {}).get("val_fields", 0))
-    winds = load_wind_split(data_dir, cfg.split, device, val_fields, int(config.get("seed", 0)))
+    if winds is None:
+        winds = load_protocol_winds(config, cfg, data_dir)
     if hasattr(controller, "actor"):
         controller.actor.to(device)
     attrs = {
