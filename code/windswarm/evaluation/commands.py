@@ -278,13 +278,15 @@ def evaluate(argv: list[str]) -> int:
         _log(f"windswarm evaluate: --variables: position_error and any of {choices}")
         return 2
 
+    try:  # every team size's controller first: a bad argument stops before any evaluation
+        controllers = [_controller(args, cfg, profile_swarm) for cfg, profile_swarm in runs]
+    except (ValueError, OSError, ckpt.CheckpointError) as exc:
+        _log(f"windswarm evaluate: {exc}")
+        return 2
+
     winds = None  # loaded once for every team size: the fields do not depend on n
-    for (cfg, profile_swarm), out, name in zip(runs, args.out, names, strict=True):
-        try:
-            controller, swarm_cfg, train_seed, attrs = _controller(args, cfg, profile_swarm)
-        except (ValueError, OSError, ckpt.CheckpointError) as exc:
-            _log(f"windswarm evaluate: {exc}")
-            return 2
+    for (cfg, _), resolved, out, name in zip(runs, controllers, args.out, names, strict=True):
+        controller, swarm_cfg, train_seed, attrs = resolved
         if winds is None:
             winds = load_protocol_winds(config, cfg, args.data_dir)
         ds = evaluate_controller(
