@@ -5,7 +5,7 @@
 multiples: [1, 2, 4, 8, 16]
 runs:
   full: {seeds: [0], up_to: 16}
-  mlp_base: {seeds: [0], up_to: 2}
+  mlp_base: {seeds: [0], up_to: 4}
 controllers: [tracking, observer]
 set:
   train.val_fields: 5
