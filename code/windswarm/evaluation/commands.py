@@ -284,11 +284,10 @@ def evaluate(argv: list[str]) -> int:
         _log(f"windswarm evaluate: {exc}")
         return 2
 
-    winds = None  # loaded once for every team size: the fields do not depend on n
+    # loaded once for every team size: the fields depend on the split, not on n
+    winds = load_protocol_winds(config, runs[0][0], args.data_dir)
     for (cfg, _), resolved, out, name in zip(runs, controllers, args.out, names, strict=True):
         controller, swarm_cfg, train_seed, attrs = resolved
-        if winds is None:
-            winds = load_protocol_winds(config, cfg, args.data_dir)
         ds = evaluate_controller(
             controller,
             config,
