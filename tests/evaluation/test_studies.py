@@ -106,6 +106,20 @@ def test_budget_table_reads_updates_from_the_checkpoint_sidecar(tmp_path, eval_f
     side = json.loads(checkpoints["full", 0].with_suffix(".json").read_text())
     full = next(r for r in rows if r.method == "full")
     assert full.updates == side["updates"] > 0 and full.transitions == side["global_step"]
+    assert full.seeds == 1 and float(full.seed_errors) == pytest.approx(full.error, rel=1e-5)
+    # two seeds pool into one interval; each seed's own mean and ratio are kept beside it
+    records["full", "1"].append(str(eval_files["full", 1]))
+    rows = budget.build_rows(records, reps=300)
+    full = next(r for r in rows if r.method == "full")
+    track = next(r for r in rows if r.method == "tracking")
+    errors = [float(v) for v in full.seed_errors.split()]
+    ratios = [float(v) for v in full.seed_ratios.split()]
+    assert full.seeds == 2 and len(errors) == len(ratios) == 2 and errors[0] != errors[1]
+    assert np.mean(errors) == pytest.approx(full.error, rel=1e-5)
+    assert ratios == pytest.approx([e / track.error for e in errors], rel=1e-5)
+    assert full.error_low <= min(errors) and max(errors) <= full.error_high
+    budget.write_markdown(rows, tmp_path / "b.md")
+    assert f"| {ratios[0]:.2f}, {ratios[1]:.2f} |" in (tmp_path / "b.md").read_text()
     with pytest.raises(ResultsError, match="no record of tracking only"):
         budget.build_rows({("full", "1"): records["full", "1"]}, reps=300)
 

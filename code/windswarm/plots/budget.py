@@ -1,7 +1,8 @@
 """``figures/budget.pdf``: the budget study (docs/studies.md). Left, each learned model's
 validation error against its SAC updates (log axis), tracking only and the observer as
 lines, the paper's 5e6 updates marked; right, the ratio to tracking only with the paper's
-ratios. Reads ``figures/budget_table.csv`` (``windswarm budget-table``)."""
+ratios; with several training seeds, each seed's value as a hollow dot beside the
+pooled interval. Reads ``figures/budget_table.csv`` (``windswarm budget-table``)."""
 
 from __future__ import annotations
 
@@ -36,6 +37,12 @@ def main(argv: list[str] | None = None) -> int:
             err = np.abs(sub[[f"{col}_low", f"{col}_high"]].to_numpy().T - sub[col].to_numpy())
             ax.errorbar(sub["updates"], sub[col], yerr=err, fmt="o-", ms=3, capsize=1.5,
                         color=color, label=label)  # fmt: skip
+            if int(sub["seeds"].max()) > 1:  # each seed beside the pooled interval
+                per_seed = [np.array(str(v).split(), float) for v in sub[f"seed_{col}s"]]
+                # a little to the right (log axis), hollow: apart from the caps
+                x = np.repeat(1.15 * sub["updates"].to_numpy(), [len(v) for v in per_seed])
+                ax.plot(x, np.concatenate(per_seed), "o", ms=2.5, mew=0.6, mfc="none",
+                        ls="none", color=color)  # fmt: skip
         right.axhline(paper_ratio(method), color=color, ls="--", lw=0.8)
     for method in ("tracking", "observer"):
         sub = rows[rows["method"] == method]
@@ -54,7 +61,8 @@ def main(argv: list[str] | None = None) -> int:
     right.set_ylim(bottom=0)
     left.legend(loc="center left", fontsize=6)
     fields, seeds = int(rows["fields"].max()), int(rows["seeds"].max())
-    right.set_title(f"95 % CI, unit: validation field ({fields}); seeds: up to {seeds}; "
+    seeds_note = f"{seeds} seeds pooled, dots: each" if seeds > 1 else "1 seed"
+    right.set_title(f"95 % CI, unit: validation field ({fields}); {seeds_note}; "
                     "dashed: paper", loc="right", fontsize=6)  # fmt: skip
     _style.save(fig, args.out)
     print(f"wrote {args.out}")

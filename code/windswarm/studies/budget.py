@@ -40,7 +40,12 @@ PAPER_UPDATES = 5_000_000
 
 @dataclass
 class BudgetRow:
-    """One method after one budget. Error in m; ratio dimensionless."""
+    """One method after one budget. Error in m; ratio dimensionless.
+
+    ``seed_errors`` and ``seed_ratios`` hold each training seed's mean over the fields and
+    its ratio to tracking only's, space-separated in seed order: the spread the pooled
+    interval summarises.
+    """
 
     method: str
     multiple: int
@@ -54,6 +59,8 @@ class BudgetRow:
     ratio: float
     ratio_low: float
     ratio_high: float
+    seed_errors: str
+    seed_ratios: str
     instants: str
 
 
@@ -89,6 +96,7 @@ def build_rows(
         if int(multiple) > 0:
             updates, transitions = _updates(paths[0], attrs), int(attrs["global_step"])
         ratio = ratio_interval(x, base, reps, seed) if method != "tracking" else (1.0, 1.0, 1.0)
+        per_seed = x.mean(axis=1)
         rows.append(
             BudgetRow(
                 method,
@@ -99,6 +107,8 @@ def build_rows(
                 x.shape[1],
                 *interval(x, reps, seed),
                 *ratio,
+                " ".join(f"{e:.6g}" for e in per_seed),
+                " ".join(f"{e / base.mean():.6g}" for e in per_seed),
                 " ".join(f"{t:g}" for t in instants(attrs)),
             )
         )
@@ -140,12 +150,15 @@ def write_markdown(rows: list[BudgetRow], path: Path) -> None:
         "on its length, so a snapshot is the shorter run). Scored on the "
         f"**{fields} validation fields** (3 episodes each; never trained on): the robot-mean "
         f"position error averaged over the instants {when} s, 95 % intervals with the "
-        "field as the unit (the ratio's paired over the fields). The paper trained "
+        "field as the unit (Student t for one seed; for several, a bootstrap of the seeds "
+        "and then the fields; the ratio's paired over the fields), and each seed's ratio "
+        "beside them. The paper trained "
         f"{PAPER_UPDATES:.0e} updates; its ratios: full {paper_ratio('full'):.2f}, Base MLP "
         f"{paper_ratio('mlp_base'):.2f}.",
         "",
-        "| method | budget | updates | transitions | seeds | error (m) | ratio to tracking |",
-        "|---|---|---|---|---|---|---|",
+        "| method | budget | updates | transitions | seeds | error (m) | ratio to tracking "
+        "| ratio per seed |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for method, group in by.items():
         for r in group:
@@ -154,7 +167,8 @@ def write_markdown(rows: list[BudgetRow], path: Path) -> None:
                 f"| {METHODS.get(method, method)} | {budget} | {r.updates or '—'} "
                 f"| {r.transitions or '—'} | {r.seeds} "
                 f"| {r.error:.3f} [{r.error_low:.3f}, {r.error_high:.3f}] "
-                f"| {r.ratio:.2f} [{r.ratio_low:.2f}, {r.ratio_high:.2f}] |"
+                f"| {r.ratio:.2f} [{r.ratio_low:.2f}, {r.ratio_high:.2f}] "
+                f"| {', '.join(f'{float(v):.2f}' for v in r.seed_ratios.split())} |"
             )
     write_text(path, "\n".join(lines) + "\n")
 
