@@ -71,8 +71,9 @@ def test_conditions_figure_trains_each_condition_and_its_own_baseline(workdir):
 
 def test_budget_figure_runs_one_training_per_model_with_snapshots(workdir):
     jobs = plan(workdir, "figures/budget.pdf")
-    assert jobs["train_budget_full"] == jobs["train_budget_mlp_base"] == 1
-    assert jobs["evaluate_budget"] == 5 + 3  # full at 1, 2, 4, 8, 16x; Base MLP at 1, 2, 4x
+    # one run per model and seed (2 each) to 16x, scored at 1, 2, 4, 8 and 16x
+    assert jobs["train_budget_full"] == jobs["train_budget_mlp_base"] == 2
+    assert jobs["evaluate_budget"] == 2 * 2 * 5
     assert jobs["evaluate_budget_classical"] == 2
     assert "train_agent" not in jobs
 
@@ -84,7 +85,7 @@ def test_shipped_study_checkpoints_are_evaluated_not_retrained(workdir):
     assert jobs["evaluate_condition"] == 18
     jobs = plan(workdir, "figures/budget.pdf")
     assert not any(rule.startswith("train_budget") for rule in jobs)
-    assert jobs["evaluate_budget"] == 8
+    assert jobs["evaluate_budget"] == 2 * 2 * 5
 
 
 def test_all_is_the_paper_and_the_studies_have_their_own_target(workdir):

@@ -4,8 +4,8 @@
 # smaller one (train.snapshots; nothing in a run depends on its length).
 multiples: [1, 2, 4, 8, 16]
 runs:
-  full: {seeds: [0], up_to: 16}
-  mlp_base: {seeds: [0], up_to: 4}
+  full: {seeds: [0, 1], up_to: 16}
+  mlp_base: {seeds: [0, 1], up_to: 16}
 controllers: [tracking, observer]
 set:
   train.val_fields: 5
