@@ -1,13 +1,22 @@
-"""Same seed, same numbers: tiny trainings with the old code and the new, compared bit for bit.
+"""Same seed, same numbers: the old code and the new, compared bit for bit.
 
     python code/benchmarks/same_numbers.py               # about 2 min on free cores
 
-Trains ``full`` and ``mlp_base`` (n = 25, k = 12) and ``residual_dob`` and ``full_prevcomp``
-(n = 9, k = 8) for 2 400 transitions of 8 environments (960 updates of 32, held-out
-evaluations every 960 transitions) on synthetic cellular winds, once with the code of
-``--old-commit`` (default 3642243, unpacked as in ``bench_sac.py``) and once with this
-checkout, each in its own process, and prints the SHA-256 of the five networks' weights
-and of the training curves (the timing columns left out). Exit status 1 if any differs.
+Two checks, each run once with the code of ``--old-commit`` (default 3642243, unpacked as
+in ``bench_sac.py``) and once with this checkout, each in its own process:
+
+- **Training.** Trains ``full`` and ``mlp_base`` (n = 25, k = 12) and ``residual_dob`` and
+  ``full_prevcomp`` (n = 9, k = 8) for 2 400 transitions of 8 environments (960 updates of
+  32, held-out evaluations every 960 transitions) on synthetic cellular winds, and prints
+  the SHA-256 of the five networks' weights and of the training curves (the timing columns
+  left out).
+- **Simulator.** Runs 2 episodes of 120 steps of 5 environments under random compensation
+  forces in random winds for each of 12 configurations (n = 9 to 100 and every switch of
+  the simulator), and prints the SHA-256 of everything a step hands out: observation
+  features, positions, tracking errors, the kNN graph, rewards, the forces and position
+  errors of ``info`` and the privileged state.
+
+Exit status 1 if any digest differs.
 """
 
 from __future__ import annotations
@@ -23,6 +32,65 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from old_vs_new import OLD_COMMIT, REPO, old_tree  # noqa: E402
 
 CASES = (("full", 25, 12), ("mlp_base", 25, 12), ("residual_dob", 9, 8), ("full_prevcomp", 9, 8))
+SIM_CASES = {
+    "default": {},
+    "n = 9, k = 8": {"n": 9, "k": 8},
+    "n = 100": {"n": 100, "spacing": 0.5},
+    "drag per substep": {"drag_update": "substep"},
+    "substep prediction": {"prediction": "substep"},
+    "true-state prediction": {"prediction_state": "true_state"},
+    "previous f_c in s_i": {"state_prev_compensation": True},
+    "l2 reward, scaled": {"reward_norm": "l2", "reward_scale": 0.5},
+    "dynamic pressure": {"pressure_model": "dynamic"},
+    "line target": {"target": "line"},
+    "circle target": {"target": "circle"},
+    "no noise": {"noise_position": 0.0, "noise_velocity": 0.0, "noise_pressure": 0.0},
+}
+
+
+def simulator_digests() -> dict[str, str]:
+    """SHA-256 (16 hex digits) of every output of a few random-force episodes per case."""
+    import hashlib
+
+    import torch
+
+    from windswarm.swarm.config import SwarmConfig
+    from windswarm.swarm.env import SwarmEnv
+    from windswarm.wind.sampler import WindBank
+
+    winds = WindBank(
+        3 * torch.randn(3, 40, 3, 32, 32, generator=torch.Generator().manual_seed(0)),
+        0.0,
+        0.25,
+        10.0,
+        10.0,
+    )
+    out = {}
+    for name, switches in SIM_CASES.items():
+        cfg = SwarmConfig(**{"episode_steps": 120, **switches})
+        env = SwarmEnv(cfg, winds, 5, seed=3)
+        forces = torch.Generator().manual_seed(1)
+        h = hashlib.sha256()
+
+        def add(*tensors: torch.Tensor, h=h) -> None:
+            for t in tensors:
+                h.update(str(t.dtype).encode())
+                h.update(t.detach().cpu().contiguous().numpy().tobytes())
+
+        def add_obs(obs, env=env) -> None:
+            add(obs.features, obs.positions, obs.tracking_error, obs.neighbors, obs.rel_pos)
+            add(env.position, env.velocity, env.wind, env.drag)
+
+        for _ in range(2):
+            add_obs(env.reset())
+            done = False
+            while not done:
+                f_c = 20 * (2 * torch.rand(5, cfg.n, 2, generator=forces) - 1)
+                obs, reward, done, info = env.step(f_c)
+                add_obs(obs)
+                add(reward, env.target_position, env.target_velocity, *info.values())
+        out[name] = h.hexdigest()[:16]
+    return out
 
 
 def worker(root: str, out: str) -> dict[str, dict[str, str]]:
@@ -84,7 +152,7 @@ def worker(root: str, out: str) -> dict[str, dict[str, str]]:
         keep = [c for c in rows[0] if c != "charts/sps" and "per_s" not in c]
         curves = hashlib.sha256(repr([[r[c] for c in keep] for r in rows]).encode())
         result[model] = {"weights": h.hexdigest()[:16], "curves": curves.hexdigest()[:16]}
-    return result
+    return {"training": result, "simulator": simulator_digests()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -113,13 +181,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'model':<14} {'old weights':>16} {'new weights':>16} {'old curves':>16} "
           f"{'new curves':>16}  same")  # fmt: skip
     for model, _, _ in CASES:
-        o, n = digests["old"][model], digests["new"][model]
+        o, n = digests["old"]["training"][model], digests["new"]["training"][model]
         ok = o == n
         same &= ok
         print(
             f"{model:<14} {o['weights']:>16} {n['weights']:>16} {o['curves']:>16} "
             f"{n['curves']:>16}  {'yes' if ok else 'NO'}"
         )
+    print(f"{'simulator case':<22} {'old outputs':>16} {'new outputs':>16}  same")
+    for case in SIM_CASES:
+        o, n = digests["old"]["simulator"][case], digests["new"]["simulator"][case]
+        same &= o == n
+        print(f"{case:<22} {o:>16} {n:>16}  {'yes' if o == n else 'NO'}")
     print("identical" if same else "DIFFERENT")
     return 0 if same else 1
 

@@ -268,7 +268,8 @@ def test_x_sim_from_the_true_state_leaves_only_the_present_noise_in_calm_air():
             e = obs.features[..., :4].double()
             if state == "true_state":
                 true = torch.cat([env.position, env.velocity], dim=-1)
-                torch.testing.assert_close(e, true - env._measured[..., :4], atol=1e-6, rtol=0)
+                measured = torch.from_numpy(env._measured[:4].transpose(1, 2, 0))  # (4, E, n)
+                torch.testing.assert_close(e, true - measured, atol=1e-6, rtol=0)
             es.append(e)
         stds[state] = torch.stack(es).std(dim=(0, 1, 2))
     torch.testing.assert_close(stds["true_state"][:2], torch.full((2,), 0.01, dtype=torch.float64),

@@ -1,12 +1,13 @@
-"""The kNN graph equals a brute-force reference."""
+"""The kNN graph equals a brute-force reference, and its compiled kernel equals torch.topk."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
 from windswarm.swarm.formation import lattice
-from windswarm.swarm.graph import knn
+from windswarm.swarm.graph import knn, knn_topk, start_order
 
 
 def brute_force(positions: torch.Tensor, k: int) -> list[list[list[tuple[float, int]]]]:
@@ -46,3 +47,47 @@ def test_knn_on_a_lattice_with_ties():
     i = torch.arange(25)[:, None]
     assert not (neighbors[0] == i).any()  # no self loops
     assert (neighbors[0].sort(-1).values.diff(dim=-1) > 0).all()  # no repeats
+
+
+def _tie_heavy_positions(side: int, teams: int, seed: int) -> list[torch.Tensor]:
+    """Lattices exact, jittered and quantised to 5 cm: many equal distances."""
+    g = torch.Generator().manual_seed(seed)
+    base = lattice(side, 0.8).float()
+    out = []
+    for noise in (0.0, 1e-6, 1e-3, 0.1):
+        pos = base + noise * torch.randn(teams, side * side, 2, generator=g)
+        out += [pos, torch.round(pos * 20) / 20]
+    return out
+
+
+@pytest.mark.parametrize("side", [2, 3, 5, 7, 10])
+@pytest.mark.parametrize("k", [1, 2, 8, 12, 16, 17, 20])
+def test_kernel_breaks_ties_as_torch_topk(side, k):
+    # the neighbour order sets sum_j r_ij's rounding: it must be topk's, ties included
+    for pos in _tie_heavy_positions(side, 6, seed=side * 100 + k):
+        for dtype in (torch.float32, torch.float64):
+            p = pos.to(dtype)
+            got, want = knn(p, k), knn_topk(p, k)
+            assert torch.equal(got[0], want[0]) and torch.equal(got[1], want[1])
+            assert got[1].dtype == want[1].dtype == dtype
+
+
+def test_running_order_changes_nothing_but_speed():
+    # the environment's running order is a start only: any history gives the same graph
+    g = torch.Generator().manual_seed(5)
+    order = start_order(4, 25)
+    steps = [lattice(5, 0.8).float() + 0.1 * torch.randn(4, 25, 2, generator=g)]
+    for _ in range(30):
+        steps.append(steps[-1] + 0.05 * torch.randn(4, 25, 2, generator=g))
+    for pos in steps + steps[::-1]:
+        got, want = knn(pos, 12, order), knn_topk(pos, 12)
+        assert torch.equal(got[0], want[0]) and torch.equal(got[1], want[1])
+        assert (np.sort(order, axis=-1) == np.arange(25)).all()  # still permutations
+
+
+def test_non_finite_positions_take_torch_topk():
+    pos = lattice(3, 0.8)[None].clone()
+    pos[0, 4, 0] = float("nan")
+    got, want = knn(pos, 4), knn_topk(pos, 4)
+    assert torch.equal(got[0], want[0])
+    torch.testing.assert_close(got[1], want[1], equal_nan=True, rtol=0, atol=0)

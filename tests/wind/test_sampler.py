@@ -65,6 +65,23 @@ def test_numpy_and_torch_samplers_agree():
     np.testing.assert_allclose(out.numpy(), np.stack([u, v, p], -1), atol=1e-5)
 
 
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_host_kernel_gives_the_torch_paths_bits(dtype):
+    # a Python-float time takes the compiled host path, a tensor time the torch ops: the
+    # same operations in the same order, so the same bits, at any position and frame
+    rng = np.random.default_rng(6)
+    bank = WindBank(rng.standard_normal((3, T, 3, N, N)), 0.0, DT, L, L, dtype=dtype)
+    xy = torch.tensor(rng.uniform(-3 * L, 3 * L, (4, 50, 2)))
+    fields = torch.tensor([2, 0, 1, 2])
+    for t in (0.0, 0.05, 0.1, 0.2345, (T - 1) * DT):
+        host = bank.sample(fields, t, xy)
+        ref = bank.sample(fields, torch.full((4,), t, dtype=torch.float64), xy)
+        assert host.dtype == ref.dtype == dtype and host.is_contiguous()
+        assert torch.equal(host.view(-1), ref.view(-1))
+        planes = bank.sample_host(fields.numpy(), t, xy.numpy().transpose(2, 0, 1))
+        assert np.array_equal(planes.transpose(1, 2, 0), host.numpy())
+
+
 def test_bank_samples_each_environment_in_its_own_field_and_time():
     fields = [_random_field(s) for s in range(3)]
     bank = WindBank(np.stack([f.data for f in fields]), 0.0, DT, L, L, dtype=torch.float64)

@@ -24,6 +24,7 @@ value never depends on the size of the batch it sits in.
 .. autosummary::
 
    drag_force          f_drag of a relative wind, N
+   sqrt                square root with torch's rounding, for tensors and host arrays
    euler_held          N substeps with a held acceleration, in closed form
    euler_substep       one substep
    held_position_factor  c_N
@@ -31,27 +32,47 @@ value never depends on the size of the batch it sits in.
 
 from __future__ import annotations
 
+from typing import TypeVar
+
+import numpy as np
 import torch
 
+Array = TypeVar("Array", torch.Tensor, np.ndarray)  # the simulator runs on ndarrays
 
-def drag_force(rel_wind: torch.Tensor, drag_factor: float) -> torch.Tensor:
+
+def drag_force(rel_wind: Array, drag_factor: float, axis: int = -1) -> Array:
     """Drag of the relative wind ``w - v``.
 
     Parameters
     ----------
-    rel_wind : Tensor, shape (..., 2)
+    rel_wind : Tensor or ndarray, shape (..., 2), or (2, ...) with ``axis=0``
         Wind velocity minus robot velocity, m/s.
     drag_factor : float
         ``0.5 rho C_d A``, kg m-1.
+    axis : {-1, 0}
+        The axis of the two components (0: the simulator's component-first arrays).
 
     Returns
     -------
-    Tensor, shape (..., 2)
-        ``drag_factor |w - v| (w - v)``, N.
+    Tensor or ndarray, the shape of ``rel_wind``
+        ``drag_factor |w - v| (w - v)``, N; the same bits for either layout and type.
     """
-    sq_x, sq_y = (rel_wind * rel_wind).unbind(-1)  # one product for both squares
-    speed = torch.sqrt(sq_x + sq_y)
-    return (drag_factor * speed).unsqueeze(-1) * rel_wind
+    sq = rel_wind * rel_wind  # one product for both squares
+    if axis == 0:
+        return (drag_factor * sqrt(sq[0] + sq[1])) * rel_wind
+    return (drag_factor * sqrt(sq[..., 0] + sq[..., 1]))[..., None] * rel_wind
+
+
+def sqrt(x: Array) -> Array:
+    """Square root as torch rounds it, of a tensor or a host array alike.
+
+    torch's vectorised float64 square root is not correctly rounded everywhere (1 ulp off
+    on about 1 % of values with torch 2.13 on AVX2) and NumPy's is; the simulator keeps
+    torch's, so that its host arrays hold the bits its results were made with.
+    """
+    if isinstance(x, np.ndarray):
+        return torch.sqrt(torch.from_numpy(x)).numpy()
+    return torch.sqrt(x)
 
 
 def held_position_factor(substeps: int) -> float:
@@ -59,16 +80,14 @@ def held_position_factor(substeps: int) -> float:
     return (substeps - 1) / (2 * substeps)
 
 
-def euler_held(
-    r: torch.Tensor, v: torch.Tensor, a: torch.Tensor, dt: float, substeps: int
-) -> tuple[torch.Tensor, torch.Tensor]:
+def euler_held(r: Array, v: Array, a: Array, dt: float, substeps: int) -> tuple[Array, Array]:
     """Advance ``substeps`` explicit-Euler substeps with the acceleration held constant.
 
     Parameters
     ----------
-    r, v : Tensor, shape (..., 2)
+    r, v : Tensor or ndarray, shape (..., 2)
         Position (m) and velocity (m/s) at the start of the step.
-    a : Tensor, shape (..., 2)
+    a : Tensor or ndarray, shape (..., 2)
         Acceleration held over the step, m s-2.
     dt : float
         Control step, s.
@@ -77,15 +96,13 @@ def euler_held(
 
     Returns
     -------
-    r, v : Tensor
+    r, v : Tensor or ndarray
         State after the step; equal, up to rounding, to ``substeps`` calls of
         :func:`euler_substep` with ``h = dt / substeps``.
     """
     return r + dt * v + (held_position_factor(substeps) * dt**2) * a, v + dt * a
 
 
-def euler_substep(
-    r: torch.Tensor, v: torch.Tensor, a: torch.Tensor, h: float
-) -> tuple[torch.Tensor, torch.Tensor]:
+def euler_substep(r: Array, v: Array, a: Array, h: float) -> tuple[Array, Array]:
     """One forward-Euler substep of length ``h`` (s): position with the old velocity."""
     return r + h * v, v + h * a

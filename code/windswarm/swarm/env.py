@@ -29,7 +29,14 @@ predicting with the same substeps). With the drag re-sampled at substeps ``j = 0
 (``h = dt / N``): ``e_v = -(h / m) (N f_c + sum_j f_j)`` and
 ``e_r = -(h^2 / m) (N (N - 1) / 2 (u_tt + f_c) + sum_j (N - 1 - j) f_j)``.
 
-The simulator state is float64; observations and rewards are float32.
+The simulator state is float64 and lives on the host in NumPy arrays stored component
+first, (2, E, n) for a vector: every operation then runs as one contiguous loop, where
+torch's dispatch and a (E, n, 2) layout cost several times the arithmetic at these sizes.
+The wind sampler and the kNN graph are compiled with numba. Each operation rounds as the
+torch operation it replaced, so the numbers are those of the earlier torch simulator, bit
+for bit. The tensors the environment hands out (observations, rewards, forces and the
+privileged state) are (E, n, ...) and on the WindBank's device; observations and rewards
+are float32.
 
 .. autosummary::
 
@@ -40,6 +47,7 @@ The simulator state is float64; observations and rewards are float32.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -47,9 +55,16 @@ import numpy as np
 import torch
 
 from windswarm.swarm.config import SwarmConfig
-from windswarm.swarm.dynamics import drag_force, euler_held, euler_substep, held_position_factor
+from windswarm.swarm.dynamics import (
+    drag_force,
+    euler_held,
+    euler_substep,
+    held_position_factor,
+    sqrt,
+)
 from windswarm.swarm.formation import Targets, lattice
-from windswarm.swarm.graph import knn
+from windswarm.swarm.graph import knn, start_order
+from windswarm.swarm.layout import components_first, components_last
 from windswarm.swarm.sensors import NoiseStream, pressure
 from windswarm.wind.sampler import VARIABLES, WindBank, WindQueryError
 
@@ -72,17 +87,20 @@ class Observation:
         ``r_d - r~``, m: what the tracking controller sees; not part of ``s_i``.
     k : int
         Neighbours per robot.
+    order : ndarray, optional
+        The environment's running start for :func:`~windswarm.swarm.graph.knn` (speed only).
     """
 
     features: torch.Tensor
     positions: torch.Tensor
     tracking_error: torch.Tensor
     k: int = field(repr=False)
+    order: np.ndarray | None = field(default=None, repr=False)
 
     @cached_property
     def _graph(self) -> tuple[torch.Tensor, torch.Tensor]:
         # built on first use: controllers that ignore the graph do not pay for it
-        return knn(self.positions, self.k)
+        return knn(self.positions, self.k, self.order)
 
     @property
     def neighbors(self) -> torch.Tensor:
@@ -93,6 +111,34 @@ class Observation:
     def rel_pos(self) -> torch.Tensor:
         """Tensor (E, n, k, 2): ``r_j - r_i`` from measured positions, m."""
         return self._graph[1]
+
+
+class StepInfo(Mapping[str, torch.Tensor]):
+    """What :meth:`SwarmEnv.step` reports beside the observation, as a read-only mapping.
+
+    Each tensor is made from the step's host arrays on first access and kept: a training
+    loop that never reads them does not pay for their copies.
+    """
+
+    def __init__(self, **makers: Callable[[], torch.Tensor]) -> None:
+        self._makers, self._made = makers, {}
+
+    def __getitem__(self, key: str) -> torch.Tensor:
+        if key not in self._made:
+            self._made[key] = self._makers[key]()
+        return self._made[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._makers)
+
+    def __len__(self) -> int:
+        return len(self._makers)
+
+
+def _norm(vectors: np.ndarray) -> np.ndarray:
+    # |v| of a (2, E, n) array, m: the components written out, torch's square root
+    sq = vectors * vectors
+    return sqrt(sq[0] + sq[1])
 
 
 def env_generators(seed: int, env_ids: range, stream: int) -> list[torch.Generator]:
@@ -165,11 +211,11 @@ class SwarmEnv:
         self.device = winds.device
         self._env_ids = range(first_env, first_env + num_envs)
         self._seed(seed)
-        self._lattice = lattice(cfg.side, cfg.spacing).to(self.device)  # (n, 2)
-        self._beta = torch.tensor(cfg.reward_weights, dtype=torch.float64, device=self.device)
+        self._lattice = lattice(cfg.side, cfg.spacing)  # (n, 2)
+        self._beta = np.array(cfg.reward_weights, dtype=np.float64)[:, None, None]  # (4, 1, 1)
         # factors of (v, u_tt) in x_sim: dt on the velocity (position rows), dt / m on the force
         sim_gain = [cfg.dt, cfg.dt, cfg.dt / cfg.mass, cfg.dt / cfg.mass]
-        self._sim_gain = torch.tensor(sim_gain, dtype=torch.float64, device=self.device)
+        self._sim_gain = np.array(sim_gain)[:, None, None]  # (4, 1, 1)
         # the position prediction's weight of u_tt: 0 in eq. sim, c_N dt^2 / m with substeps
         self._b_pos = None
         if cfg.prediction == "substep":
@@ -215,25 +261,25 @@ class SwarmEnv:
                 raise ValueError(
                     f"fields must be {E} indices in [0, {self.winds.num_fields}), got {fields}"
                 )
+        self._fields = field_index.numpy()
         self.field_index = field_index.to(self.device)
         u = torch.stack([d for _, d in draws])  # (E, 3) uniforms
         room = torch.tensor([self.winds.lx, self.winds.ly], dtype=torch.float64) - self.extent
-        corner = (u[:, :2] * room).to(self.device)  # (E, 2) m
+        corner = u[:, :2] * room  # (E, 2) m
         start = corner[:, None, :] + self._lattice  # (E, n, 2)
         angles = (2 * math.pi * u[:, 2]).tolist()
         self.targets = Targets(start, angles, cfg)
         self._step = 0
-        r_d, v_d, _ = self.targets.at(0)
-        self.position = r_d.clone()  # (E, n, 2) m, true
-        self.velocity = v_d.expand(E, self.n, 2).clone()  # (E, n, 2) m/s, true
-        self._compensation = torch.zeros_like(self.position)
+        r_d, v_d, _ = self.targets.at_host(0)
+        self._position = r_d.copy()  # (2, E, n) m, true
+        self._velocity = np.repeat(v_d, self.n, axis=2)  # (2, E, n) m/s, true
+        self._compensation = np.zeros_like(self._position)
+        self._graph_order = start_order(E, self.n)
         self._noise.restart()
         self._sense()
-        return self._observe(torch.zeros(E, self.n, 4, dtype=torch.float64, device=self.device))
+        return self._observe(np.zeros((4, E, self.n)))
 
-    def step(
-        self, compensation: torch.Tensor
-    ) -> tuple[Observation, torch.Tensor, bool, dict[str, torch.Tensor]]:
+    def step(self, compensation: torch.Tensor) -> tuple[Observation, torch.Tensor, bool, StepInfo]:
         """Advance one control step.
 
         Parameters
@@ -248,31 +294,32 @@ class SwarmEnv:
             ``-|| beta (.) e ||_1`` per robot (``-|| beta (.) e ||_2`` with ``reward_norm="l2"``).
         done : bool
             True after ``episode_steps`` steps (all environments run in lockstep).
-        info : dict of Tensor
-            Forces over the step, (E, n, 2) in N: ``tracking`` (u_tt), ``compensation``
-            (clipped f_c) and ``drag`` (the true drag; its mean over the substeps with
+        info : StepInfo
+            A mapping of tensors, each made on first access: the forces over the step,
+            (E, n, 2) in N, ``tracking`` (u_tt), ``compensation`` (clipped f_c) and
+            ``drag`` (the true drag; its mean over the substeps with
             ``drag_update="substep"``); and ``position_error``, (E, n) in m, the true
             ``||r_d - r||`` after the step.
         """
         cfg = self.cfg
         if self._step is None or self._step >= cfg.episode_steps:
             raise RuntimeError("step() called before reset() or after the episode ended")
-        if compensation.shape != self.position.shape:
+        if compensation.shape != (self.num_envs, self.n, 2):
             raise ValueError(
-                f"compensation must have shape {tuple(self.position.shape)} (E, n, 2), "
+                f"compensation must have shape {(self.num_envs, self.n, 2)} (E, n, 2), "
                 f"got {tuple(compensation.shape)}"
             )
-        if compensation.requires_grad:
-            compensation = compensation.detach()
-        f_c = compensation.to(self.position).clamp(-self.force_bound, self.force_bound)
-        r_true, v_true = self.position, self.velocity  # before the step (never changed in place)
+        f_c_in = compensation.detach().to("cpu", torch.float64).numpy()
+        f_c_in = np.minimum(np.maximum(f_c_in, -self.force_bound), self.force_bound)  # clamp
+        f_c = components_first(f_c_in)
+        r_true, v_true = self._position, self._velocity  # before the step (never changed in place)
         try:
             u = self._u_tt + f_c  # (E, n, 2) N, held over the step
             if cfg.drag_update == "step":
-                f_drag = self.drag
+                f_drag = self._drag
                 a = (u + f_drag) / cfg.mass
-                self.position, self.velocity = euler_held(
-                    self.position, self.velocity, a, cfg.dt, cfg.substeps
+                self._position, self._velocity = euler_held(
+                    self._position, self._velocity, a, cfg.dt, cfg.substeps
                 )
             else:
                 f_drag = self._integrate_substeps(u)
@@ -292,34 +339,53 @@ class SwarmEnv:
             ) from err
 
         if cfg.prediction_state == "measured":
-            x_prev, v_prev = measured_prev[..., :4], measured_prev[..., 2:4]
+            x_prev, v_prev = measured_prev[:4], measured_prev[2:4]
         else:
-            x_prev, v_prev = torch.cat([r_true, v_true], dim=-1), v_true
+            x_prev, v_prev = np.concatenate([r_true, v_true]), v_true
         # eq. sim, both halves in one product and one sum: x_sim = x~ + (dt v~, dt/m u_tt)
-        x_sim = x_prev + torch.cat([v_prev, u_tt_prev], dim=-1) * self._sim_gain  # (E, n, 4)
+        x_sim = x_prev + np.concatenate([v_prev, u_tt_prev]) * self._sim_gain  # (4, E, n)
         if self._b_pos is not None:
-            x_sim[..., :2] += self._b_pos * u_tt_prev
-        e = x_sim - self._measured[..., :4]  # (E, n, 4) eq. displacement_vector
+            x_sim[:2] += self._b_pos * u_tt_prev
+        e = x_sim - self._measured[:4]  # (4, E, n) eq. displacement_vector
         weighted = self._beta * e
-        weighted = weighted.abs() if cfg.reward_norm == "l1" else weighted * weighted
-        w0, w1, w2, w3 = weighted.unbind(-1)
-        norm = w0 + w1 + w2 + w3  # in this order, left to right
+        weighted = np.abs(weighted) if cfg.reward_norm == "l1" else weighted * weighted
+        norm = weighted[0] + weighted[1] + weighted[2] + weighted[3]  # in this order
         if cfg.reward_norm == "l2":
-            norm = torch.sqrt(norm)
+            norm = sqrt(norm)
         if cfg.reward_scale != 1.0:
             norm = cfg.reward_scale * norm
-        r_err = self._r_d - self.position
-        err_x2, err_y2 = (r_err * r_err).unbind(-1)
-        info = {
-            "tracking": u_tt_prev,
-            "compensation": f_c,
-            "drag": f_drag,
-            "position_error": torch.sqrt(err_x2 + err_y2),
-        }
+        r_err = self._r_d - self._position
+        info = StepInfo(
+            tracking=lambda: self._vectors(u_tt_prev),
+            compensation=lambda: self._tensor(f_c_in),
+            drag=lambda: self._vectors(f_drag),
+            position_error=lambda: self._tensor(_norm(r_err)),
+        )
         done = self._step == cfg.episode_steps
-        return self._observe(e), (-norm).float(), done, info
+        return self._observe(e), self._tensor((-norm).astype(np.float32)), done, info
 
     # ------------------------------------------------------------------ privileged views
+
+    @property
+    def position(self) -> torch.Tensor:
+        """True positions, (E, n, 2), m (privileged)."""
+        return self._vectors(self._position)
+
+    @property
+    def velocity(self) -> torch.Tensor:
+        """True velocities, (E, n, 2), m/s (privileged)."""
+        return self._vectors(self._velocity)
+
+    @property
+    def wind(self) -> torch.Tensor:
+        """Wind at the robots, (E, n, 2), m/s (privileged)."""
+        return self._vectors(self._wind)
+
+    @property
+    def drag(self) -> torch.Tensor:
+        """Drag of the wind at the current state, (E, n, 2), N: what the next step applies
+        with ``drag_update="step"`` (privileged)."""
+        return self._vectors(self._drag)
 
     @property
     def time(self) -> float:
@@ -329,12 +395,12 @@ class SwarmEnv:
     @property
     def target_position(self) -> torch.Tensor:
         """r_d at the current step, (E, n, 2), m."""
-        return self._r_d
+        return self._vectors(self._r_d)
 
     @property
     def target_velocity(self) -> torch.Tensor:
         """v_d at the current step, (E, n, 2), m/s."""
-        return self._v_d.expand(-1, self.n, -1)
+        return self._vectors(self._v_d).expand(-1, self.n, -1)
 
     # ------------------------------------------------------------------ internals
 
@@ -343,53 +409,64 @@ class SwarmEnv:
         self._episode_gens = env_generators(seed, self._env_ids, EPISODE_STREAM)
         std = (cfg.noise_position, cfg.noise_velocity, cfg.noise_pressure)
         noise_gens = env_generators(seed, self._env_ids, NOISE_STREAM)
-        self._noise = NoiseStream(noise_gens, cfg.n, std, self.device)
+        self._noise = NoiseStream(noise_gens, cfg.n, std)
+
+    def _tensor(self, array: np.ndarray) -> torch.Tensor:
+        # shared with the CPU tensor handed out (the state is never changed in place),
+        # copied to any other device
+        tensor = torch.from_numpy(array)
+        return tensor if self.device.type == "cpu" else tensor.to(self.device)
+
+    def _vectors(self, array: np.ndarray, dtype: type | None = None) -> torch.Tensor:
+        # a (C, E, n) host array as the (E, n, C) tensor of the interface
+        return self._tensor(components_last(array, dtype))
 
     def _integrate_substeps(self, u: torch.Tensor) -> torch.Tensor:
         # drag re-evaluated at every substep; returns its mean over the step (N)
         cfg = self.cfg
         h = cfg.dt / cfg.substeps
-        f_sum = torch.zeros_like(u)
+        f_sum = np.zeros_like(u)
         for j in range(cfg.substeps):
             if j == 0:
-                f_j = self.drag  # sampled at the step's start by _sense()
+                f_j = self._drag  # sampled at the step's start by _sense()
             else:
                 t_j = (self._step + j / cfg.substeps) * cfg.dt
-                wind = self.winds.sample(self.field_index, t_j, self.position)[..., :2]
-                f_j = drag_force(wind.to(u) - self.velocity, cfg.drag_factor)
+                wind = self.winds.sample_host(self._fields, t_j, self._position)[:2]
+                f_j = drag_force(wind.astype(np.float64) - self._velocity, cfg.drag_factor, 0)
             f_sum = f_sum + f_j
             a = (u + f_j) / cfg.mass
-            self.position, self.velocity = euler_substep(self.position, self.velocity, a, h)
+            self._position, self._velocity = euler_substep(self._position, self._velocity, a, h)
         return f_sum / cfg.substeps
 
     def _sense(self) -> None:
         # wind at the true state, the drag the next step will feel, the noisy
         # measurements and the tracking force computed from them
         cfg = self.cfg
-        sample = self.winds.sample(self.field_index, self.time, self.position).to(self.position)
-        # a finite sum proves every entry finite (one reduction and sync); the exact test
-        # runs only when it is not (NaN or inf in the data, or an overflowing sum)
-        if not math.isfinite(sample.sum().item()) and not bool(torch.isfinite(sample).all()):
+        sample = self.winds.sample_host(self._fields, self.time, self._position)
+        sample = sample.astype(np.float64)
+        # a finite sum proves every entry finite; the exact test runs only when it is not
+        # (NaN or inf in the data, or an overflowing sum)
+        if not math.isfinite(sample.sum()) and not np.isfinite(sample).all():
             raise self._wind_error(sample)
-        self.wind = sample[..., :2]  # (E, n, 2) m/s
-        rel_wind = self.wind - self.velocity
-        self.drag = drag_force(rel_wind, cfg.drag_factor)  # (E, n, 2) N
-        p = pressure(cfg.pressure_model, sample[..., 2], rel_wind, cfg.air_density)
-        measured = torch.cat([self.position, self.velocity, p[..., None]], dim=-1)  # (E, n, 5)
+        self._wind = sample[:2]  # (2, E, n) m/s
+        rel_wind = self._wind - self._velocity
+        self._drag = drag_force(rel_wind, cfg.drag_factor, axis=0)  # (2, E, n) N
+        p = pressure(cfg.pressure_model, sample[2], rel_wind, cfg.air_density, axis=0)
+        measured = np.concatenate([self._position, self._velocity, p[None]])  # (5, E, n)
         noise = self._noise.draw()
         self._measured = measured if noise is None else measured + noise
-        self._r_d, self._v_d, a_d = self.targets.at(self._step)
-        self._tracking_error = self._r_d - self._measured[..., :2]
+        self._r_d, self._v_d, a_d = self.targets.at_host(self._step)
+        self._tracking_error = self._r_d - self._measured[:2]
         self._u_tt = cfg.mass * (
-            cfg.kp * self._tracking_error + cfg.kd * (self._v_d - self._measured[..., 2:4]) + a_d
-        )  # (E, n, 2) N, eq. u_tt
+            cfg.kp * self._tracking_error + cfg.kd * (self._v_d - self._measured[2:4]) + a_d
+        )  # (2, E, n) N, eq. u_tt
 
-    def _wind_error(self, sample: torch.Tensor) -> FloatingPointError:
+    def _wind_error(self, sample: np.ndarray) -> FloatingPointError:
         # name the wind file and frame behind a non-finite sample (the positions are finite:
         # the sampler refuses non-finite queries)
         winds, t = self.winds, self.time
-        env, robot, var = (int(j) for j in (~torch.isfinite(sample)).nonzero()[0])
-        field = int(self.field_index[env])
+        var, env, robot = (int(j) for j in np.argwhere(~np.isfinite(sample))[0])
+        field = int(self._fields[env])
         field_id = winds.ids[field]
         k0 = min(max(int(math.floor((t - winds.t0) / winds.dt)), 0), winds.num_frames - 2)
         bad = [k for k in (k0, k0 + 1) if not bool(torch.isfinite(winds.data[field, k, var]).all())]
@@ -401,13 +478,14 @@ class SwarmEnv:
             f"{where}, which holds NaN or inf; check the file with `windswarm verify`"
         )
 
-    def _observe(self, e: torch.Tensor) -> Observation:
-        parts = [e, self._measured[..., 2:5]]  # e || v~ || p~
+    def _observe(self, e: np.ndarray) -> Observation:
+        parts = [e, self._measured[2:5]]  # e || v~ || p~
         if self.cfg.state_prev_compensation:
             parts.append(self._compensation)
         return Observation(
-            features=torch.cat(parts, dim=-1).float(),
-            positions=self._measured[..., :2].float(),
-            tracking_error=self._tracking_error.float(),
+            features=self._vectors(np.concatenate(parts), np.float32),
+            positions=self._vectors(self._measured[:2], np.float32),
+            tracking_error=self._vectors(self._tracking_error, np.float32),
             k=self.k,
+            order=self._graph_order,
         )

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 
 from windswarm.swarm.config import SwarmConfig
@@ -69,6 +70,12 @@ class Targets:
         self.offset, self.velocity, self.acceleration = table.unbind(dim=2)  # (E, T+1, 2)
         # the same numbers step-major, (T+1, 3, E, 1, 2), so that a step's rows are one index
         self._by_step = table.permute(1, 2, 0, 3).unsqueeze(3).contiguous()
+        # for the simulator: component-major, (T+1, 3, 2, E, 1) and (2, E, n)
+        host_table = table.permute(1, 2, 3, 0).unsqueeze(-1).cpu().numpy()
+        self._host = (
+            np.ascontiguousarray(host_table),
+            np.ascontiguousarray(start.permute(2, 0, 1).cpu().numpy()),
+        )
 
     @staticmethod
     def _table(kind: str, speed: float, radius: float, angle: float, tau: torch.Tensor):
@@ -92,3 +99,10 @@ class Targets:
         """``r_d`` (E, n, 2) in m, ``v_d`` (E, 1, 2) in m/s and ``a_d`` (E, 1, 2) in m s-2."""
         offset, velocity, acceleration = self._by_step[step].unbind(0)
         return self.start + offset, velocity, acceleration
+
+    def at_host(self, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`at` as host arrays, component first as the simulator's: ``r_d``
+        (2, E, n), ``v_d`` and ``a_d`` (2, E, 1); the same numbers."""
+        by_step, start = self._host
+        offset, velocity, acceleration = by_step[step]
+        return start + offset, velocity, acceleration

@@ -19,7 +19,10 @@ same underlying numbers.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
+
+from windswarm.swarm.dynamics import Array
 
 CHUNK_STEPS = 64  # steps of noise drawn per refill; fixed so streams are batch-independent
 
@@ -35,8 +38,6 @@ class NoiseStream:
         Robots per environment.
     std : tuple of float
         Standard deviations of position (m), velocity (m/s) and pressure (Pa).
-    device : torch.device
-        Where the noise is returned.
     """
 
     def __init__(
@@ -44,29 +45,34 @@ class NoiseStream:
         generators: list[torch.Generator],
         n: int,
         std: tuple[float, float, float],
-        device: torch.device,
     ) -> None:
-        self.generators, self.n, self.device = generators, n, device
+        self.generators, self.n = generators, n
         pos, vel, pres = std
-        self.std = torch.tensor([pos, pos, vel, vel, pres], dtype=torch.float64, device=device)
+        self.std = np.array([pos, pos, vel, vel, pres], dtype=np.float64)
         self.enabled = max(std) > 0
-        self._buffer = torch.empty(0)
+        self._buffer = np.empty(0)
         self._next = CHUNK_STEPS
 
     def restart(self) -> None:
         """Start a new episode: the next draw begins a fresh chunk."""
         self._next = CHUNK_STEPS
 
-    def draw(self) -> torch.Tensor | None:
-        """Noise of one step, shape (E, n, 5): x, y (m), vx, vy (m/s), p (Pa); None if off."""
+    def draw(self) -> np.ndarray | None:
+        """Noise of one step, shape (5, E, n): x, y (m), vx, vy (m/s), p (Pa); None if off.
+
+        A host array, component first as the simulator's (:mod:`windswarm.swarm.env`)."""
         if not self.enabled:
             return None
         if self._next == CHUNK_STEPS:
-            chunk = [
-                torch.randn(CHUNK_STEPS, self.n, 5, generator=g)  # float32: 5x faster
-                for g in self.generators
-            ]
-            self._buffer = torch.stack(chunk, dim=1).to(self.device, torch.float64) * self.std
+            # (steps, component, environment, robot): each step's noise is one plane per
+            # component, the layout of the simulator's arrays
+            E = len(self.generators)
+            if self._buffer.shape != (CHUNK_STEPS, 5, E, self.n):
+                self._buffer = np.empty((CHUNK_STEPS, 5, E, self.n))
+            for e, g in enumerate(self.generators):
+                draw = torch.randn(CHUNK_STEPS, self.n, 5, generator=g)  # float32: 5x faster
+                self._buffer[:, :, e] = draw.numpy().transpose(0, 2, 1)
+            self._buffer *= self.std[:, None, None]
             self._next = 0
         out = self._buffer[self._next]
         self._next += 1
@@ -74,26 +80,29 @@ class NoiseStream:
 
 
 def pressure(
-    model: str, static: torch.Tensor, rel_wind: torch.Tensor, air_density: float
-) -> torch.Tensor:
+    model: str, static: Array, rel_wind: Array, air_density: float, axis: int = -1
+) -> Array:
     """Noise-free reading of the pressure sensor.
 
     Parameters
     ----------
     model : {"static", "dynamic"}
         ``static``: the flow's pressure; ``dynamic``: ``0.5 rho |w - v|^2``.
-    static : Tensor, shape (E, n)
+    static : Tensor or ndarray, shape (E, n)
         Flow pressure at the robots, Pa.
-    rel_wind : Tensor, shape (E, n, 2)
+    rel_wind : Tensor or ndarray, shape (E, n, 2), or (2, E, n) with ``axis=0``
         Wind minus robot velocity, m/s.
     air_density : float
         rho, kg m-3.
+    axis : {-1, 0}
+        The axis of the two components of ``rel_wind``.
 
     Returns
     -------
-    Tensor, shape (E, n)
+    Tensor or ndarray, shape (E, n)
         Pressure, Pa.
     """
     if model == "static":
         return static
-    return 0.5 * air_density * (rel_wind[..., 0] ** 2 + rel_wind[..., 1] ** 2)
+    w_x, w_y = (rel_wind[0], rel_wind[1]) if axis == 0 else (rel_wind[..., 0], rel_wind[..., 1])
+    return 0.5 * air_density * (w_x**2 + w_y**2)

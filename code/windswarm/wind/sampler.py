@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numba
 import numpy as np
 import torch
 
@@ -67,6 +68,44 @@ def _first_bad(values: np.ndarray) -> str:
     return (
         f"{int((~np.isfinite(values)).sum())} non-finite value(s), first {values[index]} at {index}"
     )
+
+
+@numba.njit(cache=True)
+def _interpolate(
+    nodes, field_index, frame_size, k0, wt, xy, dx, dy, nx, ny, row, plane, zero, out
+):  # pragma: no cover (compiled)
+    # WindBank.sample's arithmetic robot by robot, each operation rounding as the torch op
+    # it replaces (numba contracts no multiply-add): float64 weights, cast to the nodes'
+    # dtype, times the 8 corners, summed one after the other from +0 (``zero``, of that
+    # dtype) as torch's small-matrix bmm does. False for a field index outside the bank or
+    # a position off the grid (non-finite).
+    num_fields = nodes.shape[0] // frame_size
+    wt_lo, wt_hi = 1 - wt, wt
+    w = np.empty(8, dtype=nodes.dtype)
+    for e in range(xy.shape[1]):
+        if not 0 <= field_index[e] < num_fields:
+            return False
+        frame = field_index[e] * frame_size + k0 * plane
+        for i in range(xy.shape[2]):
+            gx, gy = xy[0, e, i] / dx, xy[1, e, i] / dy
+            if not (math.isfinite(gx) and math.isfinite(gy)):
+                return False
+            ix, iy = math.floor(gx), math.floor(gy)
+            wx, wy = gx - ix, gy - iy
+            px0, py0 = 1 - wx, 1 - wy
+            w_space = (py0 * px0, py0 * wx, wy * px0, wy * wx)
+            for j in range(4):
+                w[j] = wt_lo * w_space[j]
+                w[j + 4] = wt_hi * w_space[j]
+            node = frame + int(ix) % nx + (int(iy) % ny) * row  # Python's floor modulo
+            corners = (node, node + 1, node + row, node + row + 1)
+            for v in range(3):
+                acc = zero
+                for dk in range(2):
+                    for j in range(4):
+                        acc += w[4 * dk + j] * nodes[corners[j] + dk * plane, v]
+                out[v, e, i] = acc
+    return True
 
 
 class WindBank:
@@ -128,6 +167,8 @@ class WindBank:
         self._corner_offsets = torch.tensor(corners, device=self.device)
         self._cells: dict[torch.dtype, torch.Tensor] = {}  # grid spacing (dx, dy) per dtype
         self._wrap = torch.tensor([self.nx, self.ny], device=self.device)
+        self._host_flat: np.ndarray | None = None  # _flat in host memory, for sample_host
+        self._host_offsets = np.asarray(corners, dtype=np.int64)[:, None]  # (8, 1)
 
     @property
     def t_end(self) -> float:
@@ -211,6 +252,10 @@ class WindBank:
             )
         E, n, _ = xy.shape
         field_index = torch.as_tensor(field_index, device=xy.device).long().expand(E)
+        if isinstance(t, (int, float)) and xy.dtype == torch.float64 and xy.device.type == "cpu":
+            # the host path does the same operations in the same order, with less overhead
+            out = self.sample_host(field_index.numpy(), t, xy.detach().numpy().transpose(2, 0, 1))
+            return torch.from_numpy(np.ascontiguousarray(out.transpose(1, 2, 0)))
         eps = _window_eps(self.t_end)
         if isinstance(t, (int, float)) and xy.dtype == torch.float64:
             # one time for all environments (what the env asks): the frame and its weight in
@@ -269,6 +314,51 @@ class WindBank:
         weights = (w_time.view(2, 1, -1) * w_space).view(8, E * n).to(corners.dtype)
         # the contraction einsum("enc,encv->env") did before, as the same batched product
         return torch.bmm(weights.t().unsqueeze(1), corners).view(E, n, 3)
+
+    def sample_host(self, field_index: np.ndarray, t: float, xy: np.ndarray) -> np.ndarray:
+        """:meth:`sample` on the host in NumPy arrays stored component first, for one time.
+
+        The same floating-point operations in the same order as the torch path, so the same
+        bits (a compiled kernel; the 8 corners summed one after the other, as
+        torch's small-matrix ``bmm`` does). A bank on another device keeps one host copy of
+        its nodes.
+
+        Parameters
+        ----------
+        field_index : ndarray of int, shape (E,)
+            Field of each environment, in ``range(num_fields)``.
+        t : float
+            Time of every environment, s, in ``[t0, t_end]``.
+        xy : ndarray of float64, shape (2, E, n)
+            Positions, x then y, m; wrapped periodically into the domain.
+
+        Returns
+        -------
+        ndarray, shape (3, E, n), of the bank's dtype
+            ``u``, ``v`` in m s-1 and ``p`` in Pa.
+        """
+        _, E, n = xy.shape
+        t = float(t)
+        fi = np.asarray(field_index, dtype=np.int64)
+        if fi.shape != (E,):
+            fi = np.broadcast_to(fi, (E,))
+        if self._host_flat is None:
+            self._host_flat = self._flat.cpu().numpy()
+        out = np.empty((3, E, n), dtype=self._host_flat.dtype)  # u, v and p planes
+        eps = _window_eps(self.t_end)
+        if math.isfinite(t) and self.t0 - eps <= t <= self.t_end + eps:
+            s = min(max((t - self.t0) / self.dt, 0.0), self.num_frames - 1.0)
+            k0 = min(math.floor(s), self.num_frames - 2)
+            frame_size, cell = self.num_frames * self._plane, (self.lx / self.nx, self.ly / self.ny)
+            args = (fi, frame_size, k0, s - k0, xy, *cell, self.nx, self.ny, self._row)
+            zero = self._host_flat.dtype.type(0)
+            if _interpolate(self._host_flat, *args, self._plane, zero, out):
+                return out
+        xy_t = torch.from_numpy(xy.transpose(1, 2, 0))
+        self._raise_bad_query(torch.from_numpy(np.array(fi)), t, xy_t)
+        raise WindQueryError(
+            f"WindBank.sample: positions xy overflow the {self.nx} x {self.ny} grid"
+        )
 
     def _raise_bad_query(
         self, field_index: torch.Tensor, t: torch.Tensor | float, xy: torch.Tensor
