@@ -275,3 +275,16 @@ def test_x_sim_from_the_true_state_leaves_only_the_present_noise_in_calm_air():
     torch.testing.assert_close(stds["true_state"][:2], torch.full((2,), 0.01, dtype=torch.float64),
                                rtol=0.1, atol=0)  # fmt: skip
     assert (stds["measured"][:2] > 1.2 * stds["true_state"][:2]).all()
+
+
+def test_step_info_is_a_mapping_made_on_first_access():
+    env = SwarmEnv(SwarmConfig(), uniform_bank(2.0, -1.0), 3, seed=0)
+    env.reset()
+    drag_before = env.drag  # what the step holds (drag_update="step")
+    _, _, _, info = env.step(torch.zeros(3, 25, 2))
+    assert set(info) == {"tracking", "compensation", "drag", "position_error"} and len(info) == 4
+    assert info["drag"] is info["drag"]  # made once, then kept
+    torch.testing.assert_close(info["drag"], drag_before, rtol=0, atol=0)
+    assert info["position_error"].shape == (3, 25)
+    with pytest.raises(KeyError):
+        info["wind"]

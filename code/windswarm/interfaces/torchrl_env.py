@@ -42,6 +42,7 @@ setting is reachable: pass a config, or keyword overrides to :meth:`from_profile
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -258,7 +259,7 @@ class SwarmTorchRLEnv(EnvBase):
         return out
 
     def _observation_td(
-        self, obs: Observation, info: dict[str, torch.Tensor] | None
+        self, obs: Observation, info: Mapping[str, torch.Tensor] | None
     ) -> TensorDictBase:
         E, n = self.batch_size[0], self.n
         robots = {

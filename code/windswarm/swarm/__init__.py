@@ -22,11 +22,13 @@ Interface (what the training code relies on)::
 
 Extras beyond that contract: ``SwarmEnv(..., first_env=i)`` runs environment ``i`` of a
 larger batch alone; ``env.reset(fields=None, seed=None)`` can fix the field of each
-environment and reseed; ``obs.tracking_error`` (r_d - r measured, m); ``info`` holds the
+environment and reseed; ``obs.tracking_error`` (r_d - r measured, m); ``info`` (a
+:class:`~windswarm.swarm.env.StepInfo` mapping, each tensor made on first access) holds the
 ``tracking``, ``compensation`` and ``drag`` forces of the step (E, n, 2) in N and the true
 ``position_error`` (E, n) in m. Every random number comes from per-environment
-``torch.Generator`` streams seeded from ``(seed, environment id)``; the simulation runs
-on the device of the WindBank. ``obs.neighbors``/``obs.rel_pos`` are built on first use.
+``torch.Generator`` streams seeded from ``(seed, environment id)``. The simulation runs on
+the host in NumPy and numba; the tensors it hands out are on the device of the WindBank.
+``obs.neighbors``/``obs.rel_pos`` are built on first use.
 
 .. autosummary::
 
@@ -35,7 +37,8 @@ on the device of the WindBank. ``obs.neighbors``/``obs.rel_pos`` are built on fi
    formation     lattices, placement and desired trajectories
    graph         the kNN graph
    sensors       noise streams and the pressure models
-   env           SwarmEnv and Observation
+   env           SwarmEnv, Observation and StepInfo
+   layout        the simulator's component-first arrays and the interface's layout
    controllers   tracking only, disturbance observer, integral (PID), oracle; the registry
    rollout       run an episode, record it as an xarray Dataset
    winds         the WindBank of a dataset split
@@ -54,7 +57,7 @@ from windswarm.swarm.controllers import (
     register_controller,
     resolve_controller,
 )
-from windswarm.swarm.env import Observation, SwarmEnv
+from windswarm.swarm.env import Observation, StepInfo, SwarmEnv
 from windswarm.swarm.graph import knn
 from windswarm.swarm.rollout import rollout
 from windswarm.swarm.winds import load_wind_split
@@ -66,6 +69,7 @@ __all__ = [
     # environment
     "SwarmEnv",
     "Observation",
+    "StepInfo",
     "knn",
     "load_wind_split",
     # controllers

@@ -1,8 +1,8 @@
 """The batched swarm environment (:mod:`windswarm.swarm.env`)
 ==========================================================
 
-``E`` independent environments of ``n`` robots each, stepped in lockstep on torch
-tensors. One control step of length ``dt``:
+``E`` independent environments of ``n`` robots each, stepped in lockstep. One control
+step of length ``dt``:
 
 1. the robot holds ``u = u_tt + f_c`` over the step: the tracking force computed from
    the measured state at the step's start plus the compensation, clipped per axis to
@@ -42,6 +42,7 @@ are float32.
 
    SwarmEnv      the environment
    Observation   what the robots see: features, measured positions and the kNN graph
+   StepInfo      the forces and the true position error of a step, made on first access
 """
 
 from __future__ import annotations
@@ -158,8 +159,9 @@ class SwarmEnv:
     cfg : SwarmConfig
         Simulator, sensor, state and reward settings.
     winds : WindBank
-        The fields to draw from (one split); the simulation runs on its device. Its
-        window must cover episode time ``[0, episode_steps * dt]`` s.
+        The fields to draw from (one split); the environment's tensors are on its device
+        (the simulation itself runs on the host). Its window must cover episode time
+        ``[0, episode_steps * dt]`` s.
     num_envs : int
         Number E of environments.
     seed : int
