@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 import torch
 
 from windswarm.swarm.formation import lattice
-from windswarm.swarm.graph import knn, knn_topk, start_order
+from windswarm.swarm.graph import RunningKnn, knn, knn_topk
 
 
 def brute_force(positions: torch.Tensor, k: int) -> list[list[list[tuple[float, int]]]]:
@@ -72,17 +71,18 @@ def test_kernel_breaks_ties_as_torch_topk(side, k):
             assert got[1].dtype == want[1].dtype == dtype
 
 
-def test_running_order_changes_nothing_but_speed():
-    # the environment's running order is a start only: any history gives the same graph
+def test_running_graph_is_knn_whatever_the_history():
+    # RunningKnn starts each search from the last neighbours: speed only, the same graph
     g = torch.Generator().manual_seed(5)
-    order = start_order(4, 25)
+    running = RunningKnn(4, 25)
     steps = [lattice(5, 0.8).float() + 0.1 * torch.randn(4, 25, 2, generator=g)]
     for _ in range(30):
         steps.append(steps[-1] + 0.05 * torch.randn(4, 25, 2, generator=g))
-    for pos in steps + steps[::-1]:
-        got, want = knn(pos, 12, order), knn_topk(pos, 12)
+    for pos in steps + steps[::-1] + steps[::3]:
+        got, want = running(pos, 12), knn_topk(pos, 12)
         assert torch.equal(got[0], want[0]) and torch.equal(got[1], want[1])
-        assert (np.sort(order, axis=-1) == np.arange(25)).all()  # still permutations
+    with pytest.raises(ValueError, match="4 teams of 25 robots"):
+        running(steps[0][:2], 12)
 
 
 def test_non_finite_positions_take_torch_topk():

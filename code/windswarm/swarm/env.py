@@ -64,7 +64,7 @@ from windswarm.swarm.dynamics import (
     sqrt,
 )
 from windswarm.swarm.formation import Targets, lattice
-from windswarm.swarm.graph import knn, start_order
+from windswarm.swarm.graph import RunningKnn, knn
 from windswarm.swarm.layout import components_first, components_last
 from windswarm.swarm.sensors import NoiseStream, pressure
 from windswarm.wind.sampler import VARIABLES, WindBank, WindQueryError
@@ -88,20 +88,21 @@ class Observation:
         ``r_d - r~``, m: what the tracking controller sees; not part of ``s_i``.
     k : int
         Neighbours per robot.
-    order : ndarray, optional
-        The environment's running start for :func:`~windswarm.swarm.graph.knn` (speed only).
+    graph_builder : RunningKnn, optional
+        The environment's :class:`~windswarm.swarm.graph.RunningKnn` (the graph is
+        :func:`~windswarm.swarm.graph.knn`'s; the builder only makes it faster).
     """
 
     features: torch.Tensor
     positions: torch.Tensor
     tracking_error: torch.Tensor
     k: int = field(repr=False)
-    order: np.ndarray | None = field(default=None, repr=False)
+    graph_builder: RunningKnn | None = field(default=None, repr=False)
 
     @cached_property
     def _graph(self) -> tuple[torch.Tensor, torch.Tensor]:
         # built on first use: controllers that ignore the graph do not pay for it
-        return knn(self.positions, self.k, self.order)
+        return (self.graph_builder or knn)(self.positions, self.k)
 
     @property
     def neighbors(self) -> torch.Tensor:
@@ -276,7 +277,7 @@ class SwarmEnv:
         self._position = r_d.copy()  # (2, E, n) m, true
         self._velocity = np.repeat(v_d, self.n, axis=2)  # (2, E, n) m/s, true
         self._compensation = np.zeros_like(self._position)
-        self._graph_order = start_order(E, self.n)
+        self._graph_builder = RunningKnn(E, self.n)
         self._noise.restart()
         self._sense()
         return self._observe(np.zeros((4, E, self.n)))
@@ -316,7 +317,7 @@ class SwarmEnv:
         f_c = components_first(f_c_in)
         r_true, v_true = self._position, self._velocity  # before the step (never changed in place)
         try:
-            u = self._u_tt + f_c  # (E, n, 2) N, held over the step
+            u = self._u_tt + f_c  # (2, E, n) N, held over the step
             if cfg.drag_update == "step":
                 f_drag = self._drag
                 a = (u + f_drag) / cfg.mass
@@ -423,7 +424,7 @@ class SwarmEnv:
         # a (C, E, n) host array as the (E, n, C) tensor of the interface
         return self._tensor(components_last(array, dtype))
 
-    def _integrate_substeps(self, u: torch.Tensor) -> torch.Tensor:
+    def _integrate_substeps(self, u: np.ndarray) -> np.ndarray:
         # drag re-evaluated at every substep; returns its mean over the step (N)
         cfg = self.cfg
         h = cfg.dt / cfg.substeps
@@ -434,7 +435,8 @@ class SwarmEnv:
             else:
                 t_j = (self._step + j / cfg.substeps) * cfg.dt
                 wind = self.winds.sample_host(self._fields, t_j, self._position)[:2]
-                f_j = drag_force(wind.astype(np.float64) - self._velocity, cfg.drag_factor, 0)
+                rel_wind = wind.astype(np.float64) - self._velocity
+                f_j = drag_force(rel_wind, cfg.drag_factor, axis=0)
             f_sum = f_sum + f_j
             a = (u + f_j) / cfg.mass
             self._position, self._velocity = euler_substep(self._position, self._velocity, a, h)
@@ -489,5 +491,5 @@ class SwarmEnv:
             positions=self._vectors(self._measured[:2], np.float32),
             tracking_error=self._vectors(self._tracking_error, np.float32),
             k=self.k,
-            order=self._graph_order,
+            graph_builder=self._graph_builder,
         )

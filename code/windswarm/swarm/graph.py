@@ -11,16 +11,18 @@ the neighbour list, so of the sum ``sum_j r_ij`` and every later number.
 
 On the CPU a compiled kernel builds the graph. Without equal distances among the ``k + 1``
 nearest the answer is unique, and the kernel finds it from each robot's neighbours at the
-previous step: it swaps robots in and out of that set until its farthest is nearer than
-every other robot, then sorts the set, nearly sorted already (about ``n + k`` comparisons
-a robot when the set changes little). With equal distances it repeats topk's two
+previous step: one pass over the other robots swaps in each one nearer than the set's
+farthest, then the set is sorted, nearly sorted already (about ``2 n`` comparisons a robot
+when the set changes little). With equal distances it repeats topk's two
 algorithms step for step. Where it would leave the paths it repeats (non-finite
 positions; ``k > 17`` or ``64 k <= n`` with ties; introselect's depth limit), and on other
 devices, ``torch.topk`` itself builds the graph. Every path gives the same indices.
 
 .. autosummary::
 
-   knn   neighbour indices and relative positions r_ij = r_j - r_i
+   knn          neighbour indices and relative positions r_ij = r_j - r_i
+   RunningKnn   knn step after step, starting from the last neighbours
+   knn_topk     knn with torch.topk, the reference, on any device
 """
 
 from __future__ import annotations
@@ -32,9 +34,7 @@ import torch
 _INSERTION_SORT_MAX = 16  # libstdc++'s _S_threshold: std::sort of at most 16 is one insertion sort
 
 
-def knn(
-    positions: torch.Tensor, k: int, order: np.ndarray | None = None
-) -> tuple[torch.Tensor, torch.Tensor]:
+def knn(positions: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
     """k-nearest-neighbour graph of each team.
 
     Parameters
@@ -43,10 +43,6 @@ def knn(
         Robot positions, m.
     k : int
         Neighbours per robot; clipped to ``n - 1`` (then every other robot).
-    order : ndarray of int64, shape (E, n, n), optional
-        Each robot's nearest robots at an earlier call first, updated in place: a start
-        that makes the CPU kernel fast when positions change little (the environment keeps
-        one). Any permutation of ``range(n)`` per row gives the same result.
 
     Returns
     -------
@@ -56,11 +52,45 @@ def knn(
         ``r_j - r_i`` for each listed neighbour ``j``, m.
     """
     E, n, _ = positions.shape
+    return _knn(positions, k, _start_order(E, n))
+
+
+class RunningKnn:
+    """:func:`knn` of one batch of teams, step after step, faster than from scratch.
+
+    Keeps each robot's neighbours from the last call as the start of the next search;
+    the graph is :func:`knn`'s whatever the history (the environment keeps one per episode).
+
+    Parameters
+    ----------
+    num_envs, n : int
+        Teams and robots per team of the positions it will be given.
+    """
+
+    def __init__(self, num_envs: int, n: int) -> None:
+        # each row a permutation of range(n), the last k nearest first: the kernel only
+        # swaps its entries, so it stays one
+        self._order = _start_order(num_envs, n)
+
+    def __call__(self, positions: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """:func:`knn` of ``positions`` (E, n, 2)."""
+        if tuple(positions.shape[:2]) != self._order.shape[:2]:
+            raise ValueError(
+                f"RunningKnn of {self._order.shape[0]} teams of {self._order.shape[1]} robots "
+                f"given positions of shape {tuple(positions.shape)}"
+            )
+        return _knn(positions, k, self._order)
+
+
+def _start_order(num_envs: int, n: int) -> np.ndarray:
+    return np.ascontiguousarray(np.broadcast_to(np.arange(n), (num_envs, n, n)))
+
+
+def _knn(positions: torch.Tensor, k: int, order: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+    E, n, _ = positions.shape
     k = min(k, n - 1)
     p = positions.detach().numpy() if positions.device.type == "cpu" else None
     if p is not None and k >= 1 and np.isfinite(p).all():
-        if order is None:
-            order = start_order(E, n)
         neighbors = np.empty((E, n, k), dtype=np.int64)
         rel_pos = np.empty((E, n, k, 2), dtype=p.dtype)
         exact_ok = k - 1 <= _INSERTION_SORT_MAX and 64 * k > n  # topk's paths the kernel repeats
@@ -68,11 +98,6 @@ def knn(
         if _knn_kernel(p, k, exact_ok, depth_limit, order, neighbors, rel_pos):
             return torch.from_numpy(neighbors), torch.from_numpy(rel_pos)
     return knn_topk(positions, k)
-
-
-def start_order(num_envs: int, n: int) -> np.ndarray:
-    """The ``order`` of :func:`knn` before any graph: robots by index, (E, n, n)."""
-    return np.ascontiguousarray(np.broadcast_to(np.arange(n), (num_envs, n, n)))
 
 
 def knn_topk(positions: torch.Tensor, k: int) -> tuple[torch.Tensor, torch.Tensor]:
@@ -196,24 +221,16 @@ def _knn_kernel(p, k, exact_ok, depth_limit, order, neighbors, rel_pos):  # prag
                 d[j] = dx * dx + dy * dy
             d[i] = np.inf
             o = order[e, i]
-            # swap robots in and out of the head until its farthest is nearer than the
-            # tail's nearest: the head is then the k nearest (a robot or two per step)
+            # one pass over the others: a robot nearer than the set's farthest takes its
+            # place (robots passed over stay at least as far as the shrinking farthest)
+            far, far_at = _farthest(d, o, k)
+            for m in range(k, n):
+                if d[o[m]] < far:
+                    o[m], o[far_at] = o[far_at], o[m]
+                    far, far_at = _farthest(d, o, k)
             tie = False
-            while True:
-                far, far_at = d[o[0]], 0
-                for m in range(1, k):
-                    if d[o[m]] > far:
-                        far, far_at = d[o[m]], m
-                near, near_at = d[o[k]], k
-                for m in range(k + 1, n):
-                    if d[o[m]] < near:
-                        near, near_at = d[o[m]], m
-                if far < near:
-                    break
-                if far == near:  # equal distances across the k-th place
-                    tie = True
-                    break
-                o[far_at], o[near_at] = o[near_at], o[far_at]
+            for m in range(k, n):  # equal distances across the k-th place
+                tie |= d[o[m]] == far
             if not tie:
                 _insertion_sort_by(d, o, k)  # nearly sorted: the last order of the head
                 for m in range(k - 1):
@@ -231,6 +248,16 @@ def _knn_kernel(p, k, exact_ok, depth_limit, order, neighbors, rel_pos):  # prag
                 rel_pos[e, i, m, 0] = p[e, j, 0] - xi
                 rel_pos[e, i, m, 1] = p[e, j, 1] - yi
     return True
+
+
+@numba.njit(cache=True)
+def _farthest(d, o, k):  # pragma: no cover
+    # the largest d[o[m]] for m < k and the first m where it is
+    far, far_at = d[o[0]], 0
+    for m in range(1, k):
+        if d[o[m]] > far:
+            far, far_at = d[o[m]], m
+    return far, far_at
 
 
 @numba.njit(cache=True)

@@ -60,7 +60,8 @@ class NoiseStream:
     def draw(self) -> np.ndarray | None:
         """Noise of one step, shape (5, E, n): x, y (m), vx, vy (m/s), p (Pa); None if off.
 
-        A host array, component first as the simulator's (:mod:`windswarm.swarm.env`)."""
+        A host array, component first as the simulator's (:mod:`windswarm.swarm.env`): a
+        view of the stream's buffer, overwritten when the next chunk is drawn."""
         if not self.enabled:
             return None
         if self._next == CHUNK_STEPS:

@@ -109,7 +109,7 @@ def _interpolate(
 
 
 class WindBank:
-    """A stack of F wind fields on one grid, sampled in batches with torch.
+    """A stack of F wind fields on one grid, sampled in batches (torch, or host arrays).
 
     Parameters
     ----------
@@ -168,7 +168,6 @@ class WindBank:
         self._cells: dict[torch.dtype, torch.Tensor] = {}  # grid spacing (dx, dy) per dtype
         self._wrap = torch.tensor([self.nx, self.ny], device=self.device)
         self._host_flat: np.ndarray | None = None  # _flat in host memory, for sample_host
-        self._host_offsets = np.asarray(corners, dtype=np.int64)[:, None]  # (8, 1)
 
     @property
     def t_end(self) -> float:
@@ -236,8 +235,8 @@ class WindBank:
             Field of each environment, in ``range(num_fields)``.
         t : Tensor, shape (E,), or float
             Time of each environment, s; must lie in ``[t0, t_end]``. A Python float with
-            float64 positions (what the env passes) takes a path with fewer tensor ops and
-            the same result.
+            float64 positions takes a path with fewer tensor ops and the same result, on the
+            CPU the compiled one of :meth:`sample_host`.
         xy : Tensor, shape (E, n, 2)
             Positions, m; wrapped periodically into the domain.
 
