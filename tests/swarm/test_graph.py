@@ -91,3 +91,9 @@ def test_non_finite_positions_take_torch_topk():
     got, want = knn(pos, 4), knn_topk(pos, 4)
     assert torch.equal(got[0], want[0])
     torch.testing.assert_close(got[1], want[1], equal_nan=True, rtol=0, atol=0)
+
+
+def test_half_precision_positions_take_torch_topk():
+    pos = lattice(4, 0.8) + 0.01 * torch.randn(1, 16, 2, generator=torch.Generator().manual_seed(2))
+    got, want = knn(pos.half(), 5), knn_topk(pos.half(), 5)
+    assert torch.equal(got[0], want[0]) and got[1].dtype == torch.float16

@@ -13,10 +13,11 @@ On the CPU a compiled kernel builds the graph. Without equal distances among the
 nearest the answer is unique, and the kernel finds it from each robot's neighbours at the
 previous step: one pass over the other robots swaps in each one nearer than the set's
 farthest, then the set is sorted, nearly sorted already (about ``2 n`` comparisons a robot
-when the set changes little). With equal distances it repeats topk's two
-algorithms step for step. Where it would leave the paths it repeats (non-finite
-positions; ``k > 17`` or ``64 k <= n`` with ties; introselect's depth limit), and on other
-devices, ``torch.topk`` itself builds the graph. Every path gives the same indices.
+when the set changes little). With equal distances it repeats topk's two algorithms step
+for step. Where it would leave the paths it repeats (non-finite positions; ``k > 17`` or
+``64 k <= n`` with ties; introselect's depth limit), for dtypes other than float32 and
+float64, and on other devices, ``torch.topk`` itself builds the graph. Every path gives
+the same indices.
 
 .. autosummary::
 
@@ -89,7 +90,8 @@ def _start_order(num_envs: int, n: int) -> np.ndarray:
 def _knn(positions: torch.Tensor, k: int, order: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
     E, n, _ = positions.shape
     k = min(k, n - 1)
-    p = positions.detach().numpy() if positions.device.type == "cpu" else None
+    compiled = positions.device.type == "cpu" and positions.dtype in (torch.float32, torch.float64)
+    p = positions.detach().numpy() if compiled else None
     if p is not None and k >= 1 and np.isfinite(p).all():
         neighbors = np.empty((E, n, k), dtype=np.int64)
         rel_pos = np.empty((E, n, k, 2), dtype=p.dtype)
