@@ -24,6 +24,7 @@ value never depends on the size of the batch it sits in.
 .. autosummary::
 
    drag_force          f_drag of a relative wind, N
+   magnitude           |v| of 2-D vectors, for tensors and host arrays
    sqrt                square root with torch's rounding, for tensors and host arrays
    euler_held          N substeps with a held acceleration, in closed form
    euler_substep       one substep
@@ -57,10 +58,24 @@ def drag_force(rel_wind: Array, drag_factor: float, axis: int = -1) -> Array:
     Tensor or ndarray, the shape of ``rel_wind``
         ``drag_factor |w - v| (w - v)``, N; the same bits for either layout and type.
     """
-    sq = rel_wind * rel_wind  # one product for both squares
+    speed = magnitude(rel_wind, axis)
     if axis == 0:
-        return (drag_factor * sqrt(sq[0] + sq[1])) * rel_wind
-    return (drag_factor * sqrt(sq[..., 0] + sq[..., 1]))[..., None] * rel_wind
+        return (drag_factor * speed) * rel_wind
+    return (drag_factor * speed)[..., None] * rel_wind
+
+
+def magnitude(vectors: Array, axis: int = -1) -> Array:
+    """``|v|`` of 2-D vectors, the components written out (no reduction) and torch's
+    square root: an element's value never depends on its batch or its array type.
+
+    Parameters
+    ----------
+    vectors : Tensor or ndarray, shape (..., 2), or (2, ...) with ``axis=0``
+    axis : {-1, 0}
+        The axis of the two components.
+    """
+    sq = vectors * vectors  # one product for both squares
+    return sqrt(sq[0] + sq[1]) if axis == 0 else sqrt(sq[..., 0] + sq[..., 1])
 
 
 def sqrt(x: Array) -> Array:

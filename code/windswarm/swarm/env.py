@@ -61,6 +61,7 @@ from windswarm.swarm.dynamics import (
     euler_held,
     euler_substep,
     held_position_factor,
+    magnitude,
     sqrt,
 )
 from windswarm.swarm.formation import Targets, lattice
@@ -135,12 +136,6 @@ class StepInfo(Mapping[str, torch.Tensor]):
 
     def __len__(self) -> int:
         return len(self._makers)
-
-
-def _norm(vectors: np.ndarray) -> np.ndarray:
-    # |v| of a (2, E, n) array, m: the components written out, torch's square root
-    sq = vectors * vectors
-    return sqrt(sq[0] + sq[1])
 
 
 def env_generators(seed: int, env_ids: range, stream: int) -> list[torch.Generator]:
@@ -362,7 +357,7 @@ class SwarmEnv:
             tracking=lambda: self._vectors(u_tt_prev),
             compensation=lambda: self._tensor(f_c_in),
             drag=lambda: self._vectors(f_drag),
-            position_error=lambda: self._tensor(_norm(r_err)),
+            position_error=lambda: self._tensor(magnitude(r_err, axis=0)),
         )
         done = self._step == cfg.episode_steps
         return self._observe(e), self._tensor((-norm).astype(np.float32)), done, info
