@@ -1,6 +1,7 @@
 # windswarm: reproduction of Patino et al., RA-L 2023 (aerial robot swarms in turbulent winds).
 #
 #   snakemake --cores 2 all                                   # the paper, default profile
+#   snakemake --cores 2 winds                                 # the wind fields only
 #   snakemake --cores 2 studies                               # the studies of docs/studies.md
 #   snakemake --cores 2 --configfile config/smoke.yaml all    # CI-sized run
 #   snakemake --cores 2 figures/re_evolution.pdf              # one figure and what it needs

@@ -2,6 +2,7 @@
 from pathlib import Path
 
 from windswarm.config import CONFIG_DIR, ConfigError, load_config, validate_config
+from windswarm.swarm.config import BUILTIN_CONTROLLERS
 from windswarm.wind.config import WindConfig
 
 # The profile is config/default.yaml unless --configfile names another; it is validated
@@ -60,7 +61,8 @@ SENS_SEEDS = list(WORKFLOW["sensitivity_seeds"])
 
 wildcard_constraints:
     model="|".join(PAPER_LEARNED + BEYOND),
-    controller="|".join(["tracking", "observer", "integral", "oracle"]),
+    controller="|".join(BUILTIN_CONTROLLERS),
+    level="paper|mid|as_run",  # noise levels of the baselines (BASELINE_LEVELS)
     seed=r"\d+",
     k=r"\d+",
     ntrain=r"\d+",
@@ -91,6 +93,11 @@ def seeds_of(model):
 
 def eval_winds():
     return [ancient(f"{WIND_DIR}/index.csv")] + verified_winds(TEST_IDS)
+
+
+def validation_winds():
+    # the validation fields are train fields drawn at run time (train.val_fields)
+    return [ancient(f"{WIND_DIR}/index.csv")] + verified_winds(TRAIN_IDS)
 
 
 def sensitivity_checkpoint(kind, value, seed):
@@ -135,6 +142,29 @@ RECORDED_REFERENCE = Path(CKPT, "reference_eval.json").is_file()
 EXPERIMENT_1 = learned_results(["full"]) + classical_results(["tracking"])
 ABLATION = learned_results(PAPER_LEARNED + BEYOND) + classical_results()
 
+# ---- the classical baselines (windswarm.evaluation.baselines): their constants are chosen
+# on the validation fields and committed, as a shipped checkpoint is; rows and levels as
+# baselines.ROW_NAMES and NOISE_LEVELS (tests/evaluation/test_baselines.py checks)
+BASELINE_DIR = CONFIG_DIR.parent / "runs" / "default" / "results" / "baselines"
+if BASELINE_DIR.is_relative_to(Path.cwd()):
+    BASELINE_DIR = BASELINE_DIR.relative_to(Path.cwd())
+BASELINE_LEVELS = ["paper", "mid", "as_run"]
+BASELINE_ROWS = ["tracking", "oracle", "observer", "residual", "decoded_tracking_reward"]
+BASELINE_ROWS += ["decoded_tracking_position", "extrapolating", "lowpass_observer"]
+BASELINE_ROWS += ["fused_observer"]
+ESTIMATOR_ROWS = BASELINE_ROWS[3:]
+
+
+def baseline_results(levels=BASELINE_LEVELS, rows=BASELINE_ROWS):
+    return [f"{RESULTS}/eval/baselines/{lv}/{r}.nc" for lv in levels for r in rows]
+
+
+# the tuned estimators join the ablation table when the profile runs the paper's noise
+NOISE = tuple(config["swarm"][f"noise_{q}"] for q in ("position", "velocity", "pressure"))
+ABLATION_TABLE = ABLATION + (
+    baseline_results(["paper"], ESTIMATOR_ROWS) if NOISE == (0.001, 0.001, 0.1) else []
+)
+
 
 def get_final_output():
     return [
@@ -152,6 +182,10 @@ def get_final_output():
         "figures/sensitivity_formation.pdf",
         "figures/ablation.pdf",
         "figures/ablation_table.md",
+        # the classical baselines at three noise levels (about 6 min of one core)
+        "figures/baselines_table.md",
+        "figures/noise_sweep.pdf",
+        "figures/residual_ratio.pdf",
         # a committed reference is compared with, never rewritten (rules/evaluate.smk)
         *(
             [f"{RESULTS}/reference_check.md"]

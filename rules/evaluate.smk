@@ -10,8 +10,8 @@ rule evaluate_agent:
     params:
         config=PROFILE,
     shell:
-        "windswarm evaluate --config {params.config} --method {wildcards.model}"
-        " --checkpoint {input.ckpt} --out {output.nc} > {log} 2>&1"
+        "windswarm evaluate --config {params.config:q} --method {wildcards.model}"
+        " --checkpoint {input.ckpt:q} --out {output.nc:q} > {log:q} 2>&1"
 
 
 rule evaluate_classical:
@@ -24,8 +24,28 @@ rule evaluate_classical:
     params:
         config=PROFILE,
     shell:
-        "windswarm evaluate --config {params.config} --method {wildcards.controller}"
-        " --out {output.nc} > {log} 2>&1"
+        "windswarm evaluate --config {params.config:q} --method {wildcards.controller}"
+        " --out {output.nc:q} > {log:q} 2>&1"
+
+
+rule evaluate_baselines:
+    # the classical baselines at one noise level, on the test fields, with the constants
+    # chosen on the validation fields (committed choices.csv; `python -m
+    # windswarm.evaluation.baselines tune` remakes it): 9 rows, about 2 min of one core
+    input:
+        eval_winds(),
+        choices=f"{BASELINE_DIR}/choices.csv",
+    output:
+        nc=expand(f"{RESULTS}/eval/baselines/{{{{level}}}}/{{row}}.nc", row=BASELINE_ROWS),
+    log:
+        f"{RESULTS}/logs/evaluate_baselines/{{level}}.log",
+    params:
+        config=PROFILE,
+        folder=lambda w, output: os.path.dirname(output.nc[0]),
+    shell:
+        "python -m windswarm.evaluation.baselines evaluate --config {params.config:q}"
+        " --choices {input.choices:q} --noise {wildcards.level} --out-dir {params.folder:q}"
+        " > {log:q} 2>&1"
 
 
 rule evaluate_sensitivity_k:
@@ -39,9 +59,9 @@ rule evaluate_sensitivity_k:
     params:
         config=PROFILE,
     shell:
-        "windswarm evaluate --config {params.config} --method full --checkpoint {input.ckpt}"
+        "windswarm evaluate --config {params.config:q} --method full --checkpoint {input.ckpt:q}"
         " --k {wildcards.k} --name k{wildcards.k} --variables position_error"
-        " --out {output.nc} > {log} 2>&1"
+        " --out {output.nc:q} > {log:q} 2>&1"
 
 
 rule evaluate_sensitivity_n:
@@ -62,14 +82,14 @@ rule evaluate_sensitivity_n:
         n=" ".join(str(n) for n in EVAL["n_values"]),
         names=lambda w: " ".join(f"train{w.ntrain}_test{n}" for n in EVAL["n_values"]),
     shell:
-        "windswarm evaluate --config {params.config} --method full --checkpoint {input.ckpt}"
+        "windswarm evaluate --config {params.config:q} --method full --checkpoint {input.ckpt:q}"
         " --n {params.n} --name {params.names} --variables position_error"
-        " --out {output.nc} > {log} 2>&1"
+        " --out {output.nc:q} > {log:q} 2>&1"
 
 
 CHECK_REFERENCE = (
-    "windswarm check-reference --checkpoint-dir {params.folder} --results {input.evals}"
-    " {params.scope} --report {output.report} 2>&1 | tee {log}"
+    "windswarm check-reference --checkpoint-dir {params.folder:q} --results {input.evals:q}"
+    " {params.scope} --report {output.report:q} 2>&1 | tee {log:q}"
 )
 STUDY_FOLDERS = "conditions/ budget/"  # the studies' checkpoints, under checkpoint_dir
 
@@ -121,8 +141,8 @@ rule first_reference:
     params:
         folder=lambda w, output: os.path.dirname(output.sums),
     shell:
-        "windswarm ship-checkpoints --write --checkpoint-dir {params.folder}"
-        " --results {input.evals} > {log} 2>&1"
+        "windswarm ship-checkpoints --write --checkpoint-dir {params.folder:q}"
+        " --results {input.evals:q} > {log:q} 2>&1"
 
 
 rule new_reference:
@@ -137,5 +157,5 @@ rule new_reference:
     params:
         folder=CKPT,
     shell:
-        "windswarm ship-checkpoints --write --checkpoint-dir {params.folder}"
-        " --results {input.evals} 2>&1 | tee {log}"
+        "windswarm ship-checkpoints --write --checkpoint-dir {params.folder:q}"
+        " --results {input.evals:q} 2>&1 | tee {log:q}"

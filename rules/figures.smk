@@ -16,7 +16,7 @@ rule plot_position_velocity_error:
     log:
         f"{RESULTS}/logs/plot_position_velocity_error.log",
     shell:
-        "windswarm plot-position-velocity-error --results {input} --out {output.pdf} > {log} 2>&1"
+        "windswarm plot-position-velocity-error --results {input:q} --out {output.pdf:q} > {log:q} 2>&1"
 
 
 rule plot_control_signal:
@@ -34,7 +34,7 @@ rule plot_control_signal:
     log:
         f"{RESULTS}/logs/plot_control_signal.log",
     shell:
-        "windswarm plot-control-signal --results {input} --out {output.pdf} > {log} 2>&1"
+        "windswarm plot-control-signal --results {input:q} --out {output.pdf:q} > {log:q} 2>&1"
 
 
 rule plot_sensitivity_k:
@@ -56,7 +56,7 @@ rule plot_sensitivity_k:
     log:
         f"{RESULTS}/logs/plot_sensitivity_k.log",
     shell:
-        "windswarm plot-sensitivity-k --results {input} --out {output.pdf} > {log} 2>&1"
+        "windswarm plot-sensitivity-k --results {input:q} --out {output.pdf:q} > {log:q} 2>&1"
 
 
 rule plot_sensitivity_formation:
@@ -79,7 +79,7 @@ rule plot_sensitivity_formation:
     log:
         f"{RESULTS}/logs/plot_sensitivity_formation.log",
     shell:
-        "windswarm plot-sensitivity-formation --results {input} --out {output.pdf} > {log} 2>&1"
+        "windswarm plot-sensitivity-formation --results {input:q} --out {output.pdf:q} > {log:q} 2>&1"
 
 
 rule plot_ablation:
@@ -97,12 +97,12 @@ rule plot_ablation:
     log:
         f"{RESULTS}/logs/plot_ablation.log",
     shell:
-        "windswarm plot-ablation --results {input} --out {output.pdf} > {log} 2>&1"
+        "windswarm plot-ablation --results {input:q} --out {output.pdf:q} > {log:q} 2>&1"
 
 
 rule make_ablation_table:
     input:
-        ABLATION,
+        ABLATION_TABLE,
     output:
         tex="figures/ablation_table.tex",
         md=report(
@@ -132,7 +132,73 @@ rule make_ablation_table:
     log:
         f"{RESULTS}/logs/make_ablation_table.log",
     shell:
-        "windswarm ablation-table --results {input} --out-dir figures > {log} 2>&1"
+        "windswarm ablation-table --results {input:q} --out-dir figures > {log:q} 2>&1"
+
+
+rule make_baselines_table:
+    # the classical baselines at three noise levels (windswarm.evaluation.baselines)
+    input:
+        nc=baseline_results(),
+        choices=f"{BASELINE_DIR}/choices.csv",
+    output:
+        md=report(
+            "figures/baselines_table.md",
+            caption="../report/baselines_table.rst",
+            category="5 Beyond the paper",
+            subcategory="classical baselines",
+            labels={"result": "baselines table (Markdown)", "paper": "-"},
+        ),
+        csv=report(
+            "figures/baselines_table.csv",
+            caption="../report/baselines_table.rst",
+            category="5 Beyond the paper",
+            subcategory="classical baselines",
+            labels={"result": "baselines table (CSV, both CI ends)", "paper": "-"},
+        ),
+        episodes=f"{RESULTS}/baselines/test_episodes.csv",
+    log:
+        f"{RESULTS}/logs/make_baselines_table.log",
+    shell:
+        "python -m windswarm.evaluation.baselines table --results {input.nc:q}"
+        " --choices {input.choices:q} --out-dir figures --episodes {output.episodes:q}"
+        " > {log:q} 2>&1"
+
+
+rule plot_noise_sweep:
+    input:
+        "figures/baselines_table.csv",
+    output:
+        pdf="figures/noise_sweep.pdf",
+        png=report(
+            "figures/noise_sweep.png",
+            caption="../report/noise_sweep.rst",
+            category="5 Beyond the paper",
+            subcategory="classical baselines",
+            labels={"result": "error against sensor noise", "paper": "-"},
+        ),
+    log:
+        f"{RESULTS}/logs/plot_noise_sweep.log",
+    shell:
+        "python -m windswarm.plots.noise_sweep --table {input:q} --out {output.pdf:q} > {log:q} 2>&1"
+
+
+rule plot_residual_ratio:
+    # from the committed validation sweep: no simulation
+    input:
+        f"{BASELINE_DIR}/sweep.csv",
+    output:
+        pdf="figures/residual_ratio.pdf",
+        png=report(
+            "figures/residual_ratio.png",
+            caption="../report/residual_ratio.rst",
+            category="5 Beyond the paper",
+            subcategory="classical baselines",
+            labels={"result": "residual feedback against 1 / (1 + g)", "paper": "-"},
+        ),
+    log:
+        f"{RESULTS}/logs/plot_residual_ratio.log",
+    shell:
+        "python -m windswarm.plots.residual_ratio --sweep {input:q} --out {output.pdf:q} > {log:q} 2>&1"
 
 
 rule plot_wind_spectra:
@@ -150,4 +216,4 @@ rule plot_wind_spectra:
     log:
         f"{RESULTS}/logs/plot_wind_spectra.log",
     shell:
-        "windswarm plot-wind-spectra --wind {input.nc} --out {output} > {log} 2>&1"
+        "windswarm plot-wind-spectra --wind {input.nc:q} --out {output:q} > {log:q} 2>&1"

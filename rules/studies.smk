@@ -2,111 +2,40 @@
 #
 # Each run of a study is a profile (windswarm study-profile: the running profile with the
 # study's keys changed) that the usual train and evaluate commands run. Checkpoints that
-# exist (shipped ones) are not retrained, as in rules/train.smk.
-from windswarm.studies.profiles import load_study
+# exist (shipped ones) are not retrained, as in rules/train.smk. What each study runs and
+# which records its tables read is planned in windswarm.studies.planning (tested in
+# tests/studies/); this file declares the rules.
+import functools
 
-STUDIES = list(WORKFLOW["studies"])
+from windswarm.studies.planning import StudiesPlan, study_file
 
-
-def study_file(name):
-    path = CONFIG_DIR / "studies" / f"{name}.yaml"
-    return str(
-        path.relative_to(Path.cwd()) if path.is_relative_to(Path.cwd()) else path
-    )
-
-
-COND = load_study(study_file("conditions"))
-BUDGET = load_study(study_file("budget"))
-COND_DIR = f"{RESULTS}/studies/conditions"
-BUDGET_DIR = f"{RESULTS}/studies/budget"
+STUDIES_PLAN = StudiesPlan.from_config(config, CONFIG_DIR)
+COND = STUDIES_PLAN.conditions
+BUDGET = STUDIES_PLAN.budget
+COND_DIR = COND.folder
+BUDGET_DIR = BUDGET.folder
+# the names the Snakefile and rules/evaluate.smk call
+studies_output = functools.partial(
+    STUDIES_PLAN.outputs,
+    f"{RESULTS}/reference_check_studies.md" if RECORDED_REFERENCE else None,
+)
+study_learned_results = STUDIES_PLAN.learned_results
+study_checkpoints = STUDIES_PLAN.checkpoints
 
 
 wildcard_constraints:
-    condition="|".join(COND["conditions"]),
-
-
-COMMON = COND.get("set", {})  # the keys every condition changes, 'ours' included
-BASELINE = "ours"
-
-
-def _changes(condition):
-    """The keys ``condition`` changes beyond the study's common ones."""
-    return COND["conditions"][condition].get("set", {})
-
-
-def condition_models(condition):
-    return COND["conditions"][condition].get("models", COND["models"])
-
-
-def skipped(condition, method):
-    return method in COND["conditions"][condition].get("skip", [])
-
-
-def _touches_simulator(changes):
-    return any(k.split(".")[0] in ("swarm", "evaluation") for k in changes)
-
-
-def served_by(condition, method, learned=True):
-    """The condition whose run of ``method`` ``condition`` scores; None: the main pipeline's.
-
-    A condition without keys of its own (or a model it does not apply to) scores the
-    baseline's runs, and a controller the baseline's unless the condition changes the
-    simulator; the baseline is the main pipeline's run when the study has no common keys.
-    """
-    own = _changes(condition)
-    if learned:
-        if not own or method not in condition_models(condition):
-            condition = BASELINE
-        baseline_is_main = not COMMON
-    else:
-        if not _touches_simulator(own):
-            condition = BASELINE
-        baseline_is_main = not _touches_simulator(COMMON)
-    return None if condition == BASELINE and baseline_is_main else condition
-
-
-def trains_models(condition):
-    """Whether ``condition`` trains models of its own (into checkpoints/conditions/...)."""
-    return any(
-        served_by(condition, m) == condition for m in condition_models(condition)
-    )
-
-
-def condition_result(condition, method, seed=None):
-    """Evaluation record of ``method`` (a seed: a learned model) under ``condition``."""
-    source = served_by(condition, method, learned=seed is not None)
-    folder = f"{RESULTS}/eval" if source is None else f"{COND_DIR}/{source}/eval"
-    if seed is None:
-        return f"{folder}/classical/{method}.nc"
-    return f"{folder}/{method}/seed{seed}.nc"
-
-
-def conditions_results():
-    return sorted(
-        {
-            condition_result(c, m, s)
-            for c in COND["conditions"]
-            for m in COND["models"]
-            for s in COND["seeds"]
-            if not skipped(c, m)
-        }
-        | {
-            condition_result(c, m)
-            for c in COND["conditions"]
-            for m in COND["controllers"]
-        }
-    )
+    condition="|".join(COND.conditions),
 
 
 rule study_profile_condition:
     input:
         base=PROFILE,
-        study=study_file("conditions"),
+        study=study_file(CONFIG_DIR, "conditions"),
     output:
         f"{COND_DIR}/{{condition}}/profile.yaml",
     shell:
-        "windswarm study-profile --base {input.base} --study {input.study}"
-        " --condition {wildcards.condition} --out {output} > /dev/null"
+        "windswarm study-profile --base {input.base:q} --study {input.study:q}"
+        " --condition {wildcards.condition} --out {output:q} > /dev/null"
 
 
 rule train_condition:
@@ -128,9 +57,9 @@ rule train_condition:
         mem_mb=4000,
         runtime=120,
     shell:
-        "windswarm train --config {input[0]} --model {wildcards.model}"
-        " --seed {wildcards.seed} --out {output.pt} --curves {output.curves} --threads {threads}"
-        " > {log} 2>&1"
+        "windswarm train --config {input[0]:q} --model {wildcards.model}"
+        " --seed {wildcards.seed} --out {output.pt:q} --curves {output.curves:q}"
+        " --threads {threads} > {log:q} 2>&1"
 
 
 rule evaluate_condition:
@@ -143,8 +72,8 @@ rule evaluate_condition:
     log:
         f"{RESULTS}/logs/evaluate_condition/{{condition}}__{{model}}__seed{{seed}}.log",
     shell:
-        "windswarm evaluate --config {input.profile} --method {wildcards.model}"
-        " --checkpoint {input.ckpt} --out {output.nc} > {log} 2>&1"
+        "windswarm evaluate --config {input.profile:q} --method {wildcards.model}"
+        " --checkpoint {input.ckpt:q} --out {output.nc:q} > {log:q} 2>&1"
 
 
 rule evaluate_condition_classical:
@@ -156,55 +85,23 @@ rule evaluate_condition_classical:
     log:
         f"{RESULTS}/logs/evaluate_condition/{{condition}}__{{controller}}.log",
     shell:
-        "windswarm evaluate --config {input.profile} --method {wildcards.controller}"
-        " --out {output.nc} > {log} 2>&1"
-
-
-def validation_winds():
-    # the validation fields are train fields drawn at run time (train.val_fields)
-    return [ancient(f"{WIND_DIR}/index.csv")] + verified_winds(TRAIN_IDS)
+        "windswarm evaluate --config {input.profile:q} --method {wildcards.controller}"
+        " --out {output.nc:q} > {log:q} 2>&1"
 
 
 # ---- budget: one run per model and seed to its largest multiple, snapshots on the way
-BUDGET_STEPS = int(config["train"]["total_timesteps"])
-
-
-def budget_multiples(model):
-    top = BUDGET["runs"][model]["up_to"]
-    return [m for m in BUDGET["multiples"] if m <= top]
-
-
-def budget_checkpoint(model, seed, multiple):
-    """The run's final checkpoint at its top multiple, a snapshot below it."""
-    stem = f"{CKPT}/budget/{model}/seed{seed}"
-    if multiple == BUDGET["runs"][model]["up_to"]:
-        return f"{stem}.pt"
-    return f"{stem}.step{multiple * BUDGET_STEPS}.pt"
-
-
-def budget_results():
-    results = [
-        f"{BUDGET_DIR}/eval/{m}/x{x}/seed{s}.nc"
-        for m, run in BUDGET["runs"].items()
-        for s in run["seeds"]
-        for x in budget_multiples(m)
-    ]
-    classical = [f"{BUDGET_DIR}/eval/classical/{c}.nc" for c in BUDGET["controllers"]]
-    return results + classical
-
-
 rule study_profile_budget:
     input:
         base=PROFILE,
-        study=study_file("budget"),
+        study=study_file(CONFIG_DIR, "budget"),
     output:
         f"{BUDGET_DIR}/{{model}}/profile.yaml",
     shell:
-        "windswarm study-profile --base {input.base} --study {input.study}"
-        " --model {wildcards.model} --out {output} > /dev/null"
+        "windswarm study-profile --base {input.base:q} --study {input.study:q}"
+        " --model {wildcards.model} --out {output:q} > /dev/null"
 
 
-for _model, _run in BUDGET["runs"].items():
+for _model in BUDGET.runs:
     # one rule per model: its snapshots are outputs, and their number is the model's
 
     rule:
@@ -217,10 +114,7 @@ for _model, _run in BUDGET["runs"].items():
             ),
         output:
             pt=f"{CKPT}/budget/{_model}/seed{{seed}}.pt",
-            snapshots=[
-                f"{CKPT}/budget/{_model}/seed{{seed}}.step{m * BUDGET_STEPS}.pt"
-                for m in budget_multiples(_model)[:-1]
-            ],
+            snapshots=BUDGET.snapshots(_model),
             curves=f"{CKPT}/budget/{_model}/seed{{seed}}.curves.csv",
         log:
             f"{RESULTS}/logs/train_budget/{_model}__seed{{seed}}.log",
@@ -233,16 +127,16 @@ for _model, _run in BUDGET["runs"].items():
         params:
             model=_model,
         shell:
-            "windswarm train --config {input[0]} --model {params.model}"
-            " --seed {wildcards.seed} --out {output.pt} --curves {output.curves}"
-            " --threads {threads} > {log} 2>&1"
+            "windswarm train --config {input[0]:q} --model {params.model}"
+            " --seed {wildcards.seed} --out {output.pt:q} --curves {output.curves:q}"
+            " --threads {threads} > {log:q} 2>&1"
 
 
 rule evaluate_budget:
     input:
         validation_winds(),
         profile=f"{BUDGET_DIR}/{{model}}/profile.yaml",
-        ckpt=lambda w: budget_checkpoint(w.model, w.seed, int(w.multiple)),
+        ckpt=lambda w: BUDGET.checkpoint(w.model, w.seed, int(w.multiple)),
     output:
         nc=f"{BUDGET_DIR}/eval/{{model}}/x{{multiple}}/seed{{seed}}.nc",
     log:
@@ -250,56 +144,29 @@ rule evaluate_budget:
     wildcard_constraints:
         multiple=r"\d+",
     shell:
-        "windswarm evaluate --config {input.profile} --method {wildcards.model}"
-        " --checkpoint {input.ckpt} --name x{wildcards.multiple} --out {output.nc} > {log} 2>&1"
+        "windswarm evaluate --config {input.profile:q} --method {wildcards.model}"
+        " --checkpoint {input.ckpt:q} --name x{wildcards.multiple} --out {output.nc:q}"
+        " > {log:q} 2>&1"
 
 
 rule evaluate_budget_classical:
     input:
         validation_winds(),
-        profile=f"{BUDGET_DIR}/{next(iter(BUDGET['runs']))}/profile.yaml",
+        profile=f"{BUDGET_DIR}/{next(iter(BUDGET.runs))}/profile.yaml",
     output:
         nc=f"{BUDGET_DIR}/eval/classical/{{controller}}.nc",
     log:
         f"{RESULTS}/logs/evaluate_budget/{{controller}}.log",
     shell:
-        "windswarm evaluate --config {input.profile} --method {wildcards.controller}"
-        " --out {output.nc} > {log} 2>&1"
+        "windswarm evaluate --config {input.profile:q} --method {wildcards.controller}"
+        " --out {output.nc:q} > {log:q} 2>&1"
 
 
-def conditions_records():
-    learned = [
-        (c, m, condition_result(c, m, s))
-        for c in COND["conditions"]
-        for m in COND["models"]
-        for s in COND["seeds"]
-        if not skipped(c, m)
-    ]
-    classical = [
-        (c, m, condition_result(c, m))
-        for c in COND["conditions"]
-        for m in COND["controllers"]
-    ]
-    return [f"{c}:{m}:{path}" for c, m, path in learned + classical]
-
-
-def budget_records():
-    learned = [
-        f"{m}:{x}:{BUDGET_DIR}/eval/{m}/x{x}/seed{s}.nc"
-        for m, run in BUDGET["runs"].items()
-        for s in run["seeds"]
-        for x in budget_multiples(m)
-    ]
-    classical = [
-        f"{c}:0:{BUDGET_DIR}/eval/classical/{c}.nc" for c in BUDGET["controllers"]
-    ]
-    return learned + classical
-
-
+# ---- tables and figures
 rule make_conditions_table:
     input:
-        conditions_results(),
-        study=study_file("conditions"),
+        COND.results(),
+        study=study_file(CONFIG_DIR, "conditions"),
     output:
         md=report(
             "figures/conditions_table.md",
@@ -318,10 +185,11 @@ rule make_conditions_table:
     log:
         f"{RESULTS}/logs/make_conditions_table.log",
     params:
-        records=conditions_records(),
+        records=COND.record_args(),
+        stem="figures/conditions_table",
     shell:
-        "windswarm conditions-table --study {input.study} --record {params.records}"
-        " --out figures/conditions_table > {log} 2>&1"
+        "windswarm conditions-table --study {input.study:q} --record {params.records:q}"
+        " --out {params.stem:q} > {log:q} 2>&1"
 
 
 rule plot_conditions:
@@ -338,12 +206,12 @@ rule plot_conditions:
     log:
         f"{RESULTS}/logs/plot_conditions.log",
     shell:
-        "windswarm plot-conditions --table {input} --out {output} > {log} 2>&1"
+        "windswarm plot-conditions --table {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule make_budget_table:
     input:
-        budget_results(),
+        BUDGET.results(),
     output:
         md=report(
             "figures/budget_table.md",
@@ -362,10 +230,11 @@ rule make_budget_table:
     log:
         f"{RESULTS}/logs/make_budget_table.log",
     params:
-        records=budget_records(),
+        records=BUDGET.record_args(),
+        stem="figures/budget_table",
     shell:
-        "windswarm budget-table --record {params.records} --out figures/budget_table"
-        " > {log} 2>&1"
+        "windswarm budget-table --record {params.records:q} --out {params.stem:q}"
+        " > {log:q} 2>&1"
 
 
 rule plot_budget:
@@ -382,56 +251,10 @@ rule plot_budget:
     log:
         f"{RESULTS}/logs/plot_budget.log",
     shell:
-        "windswarm plot-budget --table {input} --out {output} > {log} 2>&1"
-
-
-def study_learned_results():
-    """Evaluations of the studies' own checkpoints (the committed reference covers them)."""
-    out = []
-    if "conditions" in STUDIES:
-        out += [r for r in conditions_results() if r.startswith(f"{COND_DIR}/")]
-    if "budget" in STUDIES:
-        out += budget_results()
-    return sorted(set(r for r in out if "/classical/" not in r))
-
-
-def study_checkpoints():
-    """The studies' checkpoints, snapshots included."""
-    out = []
-    if "conditions" in STUDIES:
-        out += [
-            f"{CKPT}/conditions/{c}/{m}/seed{s}.pt"
-            for c in COND["conditions"]
-            if trains_models(c)
-            for m in condition_models(c)
-            if not skipped(c, m)
-            for s in COND["seeds"]
-        ]
-    if "budget" in STUDIES:
-        out += [
-            budget_checkpoint(m, s, x)
-            for m, run in BUDGET["runs"].items()
-            for s in run["seeds"]
-            for x in budget_multiples(m)
-        ]
-    return out
-
-
-def studies_output():
-    """The studies' figures and tables that the `studies` target builds (workflow.studies),
-    and their fresh evaluations checked against the committed reference."""
-    out = {
-        "conditions": ["figures/conditions.pdf", "figures/conditions_table.md"],
-        "budget": ["figures/budget.pdf", "figures/budget_table.md"],
-    }
-    paths = [path for study in STUDIES for path in out[study]]
-    if RECORDED_REFERENCE and STUDIES:
-        paths.append(f"{RESULTS}/reference_check_studies.md")
-    return paths
+        "windswarm plot-budget --table {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule study_runs:
     # every evaluation record the studies' tables read
     input:
-        conditions_results() if "conditions" in STUDIES else [],
-        budget_results() if "budget" in STUDIES else [],
+        STUDIES_PLAN.results(),

@@ -18,5 +18,5 @@ rule plot_scenario:
     params:
         config=PROFILE,
     shell:
-        "windswarm plot-scenario --config {params.config} --wind {input.nc} --out {output}"
-        " > {log} 2>&1"
+        "windswarm plot-scenario --config {params.config:q} --wind {input.nc:q} --out {output:q}"
+        " > {log:q} 2>&1"

@@ -25,9 +25,9 @@ rule train_agent:
     params:
         config=PROFILE,
     shell:
-        "windswarm train --config {params.config} --model {wildcards.model}"
-        " --seed {wildcards.seed} --out {output.pt} --curves {output.curves} --threads {threads}"
-        " > {log} 2>&1"
+        "windswarm train --config {params.config:q} --model {wildcards.model}"
+        " --seed {wildcards.seed} --out {output.pt:q} --curves {output.curves:q} --threads {threads}"
+        " > {log:q} 2>&1"
 
 
 rule train_sensitivity:
@@ -54,9 +54,9 @@ rule train_sensitivity:
     params:
         config=PROFILE,
     shell:
-        "windswarm train --config {params.config} --model full --{wildcards.team} {wildcards.value}"
-        " --seed {wildcards.seed} --out {output.pt} --curves {output.curves} --threads {threads}"
-        " > {log} 2>&1"
+        "windswarm train --config {params.config:q} --model full --{wildcards.team} {wildcards.value}"
+        " --seed {wildcards.seed} --out {output.pt:q} --curves {output.curves:q} --threads {threads}"
+        " > {log:q} 2>&1"
 
 
 rule plot_training_curves:
@@ -73,4 +73,4 @@ rule plot_training_curves:
     log:
         f"{RESULTS}/logs/plot_training_curves.log",
     shell:
-        "windswarm plot-training-curves --curves {input} --out {output} > {log} 2>&1"
+        "windswarm plot-training-curves --curves {input:q} --out {output:q} > {log:q} 2>&1"

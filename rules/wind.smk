@@ -161,3 +161,13 @@ rule wind_stage:
         f"{RESULTS}/wind_verified.txt",
         "figures/re_evolution.pdf",
         "figures/wind_snapshots.pdf",
+
+
+rule winds:
+    # the winds-only route (wind_data/README.md): the fields built (or fetched), checked
+    # against the recorded index (or indexed, for a new profile) and verified; no figure,
+    # no training
+    input:
+        f"{WIND_DIR}/index.csv",
+        f"{RESULTS}/wind_verified.txt",
+        *([f"{RESULTS}/wind_index_checked.txt"] if RECORDED_INDEX else []),

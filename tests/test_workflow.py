@@ -9,6 +9,8 @@ import sys
 from pathlib import Path
 
 import pytest
+import xarray as xr
+import yaml
 
 from windswarm.config import PROJECT_ROOT, load_config, section
 from windswarm.wind.config import WindConfig
@@ -97,3 +99,62 @@ def test_all_is_the_paper_and_the_studies_have_their_own_target(workdir):
     assert studies["check_reference_studies"] == 1 and "check_reference" not in studies
     assert studies["make_conditions_table"] == studies["make_budget_table"] == 1
     assert not any(rule.startswith("train") for rule in studies)
+
+
+# ---- the workflow runs from any path (issue 26, item 6)
+
+TINY = {
+    "profile": "tiny",
+    "seed": 0,
+    "device": "cpu",
+    "results_dir": "results/tiny",
+    # 3 fields of 32 x 32 (8.5 s), as tests/conftest.py's: 1 test field, 2 train fields
+    "wind": {"n_fields": 3, "n_test": 1, "sim_grid": 32, "store_grid": 32, "spinup": 1.0,
+             "window": 8.0, "margin": 0.5, "steps_per_frame": 8},
+    "swarm": {"n": 4, "k": 3, "episode_steps": 20},
+    "train": {"total_timesteps": 160, "num_envs": 4, "learning_starts": 80, "batch_size": 8,
+              "update_ratio": 0.25, "log_every": 80, "checkpoint_every": 80, "eval_every": 0,
+              "val_fields": 1},
+    "evaluation": {"episodes": 2, "batch_envs": 2, "n": 4, "k": 3, "bootstrap_reps": 100,
+                   "table_times": [0, 1], "k_values": [3], "n_values": [4]},
+    "workflow": {"studies": [], "train_seeds": [0], "extra_seeds": [0],
+                 "sensitivity_seeds": [0]},
+}  # fmt: skip
+
+
+def test_one_rule_of_each_stage_runs_from_a_path_with_a_space_and_an_accent(tmp_path):
+    # before: {params.config} and the paths were unquoted, so no generate, train or
+    # evaluate rule ran from such a clone (the dry run passed)
+    clone = tmp_path / "my clone é"
+    clone.mkdir()
+    shutil.copy(PROJECT_ROOT / "Snakefile", clone / "Snakefile")
+    for folder in ("rules", "config", "report"):
+        shutil.copytree(PROJECT_ROOT / folder, clone / folder)
+    # the winds and checkpoints at absolute paths with the space: every rule's inputs and
+    # outputs carry it, not only the profile's path
+    profile = {
+        **TINY,
+        "wind_dir": str(clone / "wind data"),
+        "checkpoint_dir": str(clone / "ckpt s"),
+    }
+    config = clone / "config" / "tiny profile.yaml"
+    config.write_text(yaml.safe_dump(profile))
+    targets = [
+        "figures/wind_spectra.pdf",  # wind: generate, index, verify; figures: a plot
+        "figures/scenario.pdf",  # swarm: the simulator's figure
+        str(clone / "ckpt s" / "full" / "seed0.pt"),  # training
+        "results/tiny/eval/classical/tracking.nc",  # evaluation: classical
+        "results/tiny/eval/full/seed0.nc",  # evaluation: the trained model
+    ]
+    snakemake = shutil.which("snakemake") or f"{sys.executable} -m snakemake"
+    cmd = [*snakemake.split(), "--cores", "2", f"--configfile={config}", "--", *targets]
+    run = subprocess.run(cmd, cwd=clone, capture_output=True, text=True, timeout=1200)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    for target in targets:
+        assert Path(clone, target).stat().st_size > 0, target
+    stats = (run.stdout + run.stderr).split("Job stats:", 1)[1].split("\n\n", 1)[0]
+    jobs = {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", stats, re.M)}
+    assert jobs["generate_wind"] == 3 and jobs["train_agent"] == 1
+    assert jobs["evaluate_agent"] == jobs["evaluate_classical"] == jobs["plot_scenario"] == 1
+    with xr.open_dataset(clone / "results/tiny/eval/full/seed0.nc") as ds:
+        assert ds.attrs["checkpoint"] == str(clone / "ckpt s" / "full" / "seed0.pt")

@@ -1,6 +1,7 @@
 """Train a shared per-robot SAC policy with TorchRL on windswarm, then run the frozen protocol.
 
-    python code/examples/torchrl_sac.py --config config/default.yaml            # minutes on CPU
+    python code/examples/torchrl_sac.py --config config/default.yaml \
+        --results runs/default/results/torchrl_example.json       # minutes on CPU
     python code/examples/torchrl_sac.py --config config/smoke.yaml --steps 600  # seconds
 
 What it shows: windswarm's TorchRL environment (:class:`windswarm.interfaces.SwarmTorchRLEnv`)
@@ -15,6 +16,8 @@ networks): each robot's state s_i = e || v || p is one sample, its reward -||bet
 its own. Observations are standardised by the mean and spread of the random-action phase,
 the normalisation being part of the networks. Training runs a fixed number of team-steps
 (``--steps``), so the same seed gives the same policy; the wall time is printed.
+``--results`` writes the table it prints (errors, intervals, ratios, the set-up and the
+wall time) to a JSON file, the one docs/interfaces.md quotes.
 It is a demonstration of the interface, not a tuned model: the paper's models are trained
 by ``windswarm train``.
 """
@@ -22,10 +25,13 @@ by ``windswarm train``.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
+import platform
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -33,6 +39,7 @@ from torch import nn
 
 from windswarm.config import load_config, section
 from windswarm.evaluation import protocol
+from windswarm.integrity import atomic_write_text
 from windswarm.interfaces import SwarmTorchRLEnv
 from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.controllers import CompensationController, DisturbanceObserver, TrackingOnly
@@ -70,6 +77,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--gamma", type=float, default=0.95, help="discount (the authors')")
     p.add_argument("--threads", type=int, default=1, help="torch intra-op threads")
     p.add_argument("--out", help="also write the policy's evaluation (netCDF) here")
+    p.add_argument("--results", type=Path, help="write the result table (JSON) here")
     return p.parse_args(argv)
 
 
@@ -282,23 +290,63 @@ def main(argv: list[str] | None = None) -> int:
             protocol.write(ds, args.out)
             print(f"wrote {args.out}")
     conf = eval_cfg.confidence
-    track = field_means(*results["tracking"])
     print(
         f"\nfrozen protocol: {eval_cfg.episodes} episodes in {test.num_fields} test fields, "
         f"n = {train_cfg.n}, k = {min(train_cfg.k, train_cfg.n - 1)}, "
         f"{train_cfg.episode_steps} steps; {100 * conf:.0f} % t-CI over test fields"
     )
+    table = result_table(results, conf)
     print(f"{'method':<13} {'error (m)':>10} {'CI':>18} {'ratio to tracking':>18} {'CI':>16}")
+    for name, r in table.items():
+        (lo, hi), (rlo, rhi) = r["error_ci_m"], r["ratio_ci"]
+        print(
+            f"{name:<13} {r['error_m']:>10.4f}   [{lo:.4f}, {hi:.4f}] "
+            f"{r['ratio_to_tracking']:>18.3f}   [{rlo:.3f}, {rhi:.3f}]"
+        )
+    if args.results:
+        setup = {
+            "command": " ".join(["python", "code/examples/torchrl_sac.py", *sys.argv[1:]]),
+            "arguments": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
+            "profile": config["profile"],
+            "train_field_ids": [int(i) for i in winds.ids],
+            "test_field_ids": [int(i) for i in test.ids],
+            "episodes": eval_cfg.episodes,
+            "n": train_cfg.n,
+            "k": min(train_cfg.k, train_cfg.n - 1),
+            "episode_steps": train_cfg.episode_steps,
+            "confidence": conf,
+            "ci": "t-interval over the test-field means (ratios per field)",
+            "updates": updates,
+            "training_wall_time_s": round(train_s, 1),
+            "episode_returns": [round(r, 3) for r in returns],
+            "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
+            "load_average": [round(x, 2) for x in os.getloadavg()],
+        }
+        write_results(args.results, {**setup, "methods": table})
+        print(f"wrote {args.results}")
+    return 0
+
+
+def result_table(results: dict[str, tuple[np.ndarray, np.ndarray]], conf: float) -> dict:
+    """Per method: mean error over the test-field means (m), its t-CI, the ratio to tracking."""
+    track = field_means(*results["tracking"])
+    table = {}
     for name, (err, fields) in results.items():
         per_field = field_means(err, fields)
-        lo, hi = t_interval(per_field, conf)
         ratio = per_field / track
-        rlo, rhi = t_interval(ratio, conf)
-        print(
-            f"{name:<13} {per_field.mean():>10.4f}   [{lo:.4f}, {hi:.4f}] "
-            f"{ratio.mean():>18.3f}   [{rlo:.3f}, {rhi:.3f}]"
-        )
-    return 0
+        table[name] = {
+            "error_m": float(per_field.mean()),
+            "error_ci_m": list(t_interval(per_field, conf)),
+            "ratio_to_tracking": float(ratio.mean()),
+            "ratio_ci": list(t_interval(ratio, conf)),
+        }
+    return table
+
+
+def write_results(path: Path, results: dict) -> None:
+    """The JSON result file, atomically (a temporary file renamed into place)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, json.dumps(results, indent=2) + "\n")
 
 
 if __name__ == "__main__":

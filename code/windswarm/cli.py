@@ -66,6 +66,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "plot-ablation": ("windswarm.plots.ablation:main", "figures/ablation.pdf (Exp. 3)"),
 }
 
+# packages of the full install only (pyproject's `full` extra), named when missing
+FULL_ONLY = {"torch", "numba", "fluidsim", "fluidfft", "pyfftw", "scipy", "matplotlib", "yaml",
+             "jsonschema", "tqdm", "torchrl", "tensordict", "pettingzoo", "gymnasium"}  # fmt: skip
+
 # command -> (one-paragraph description, example line); plain text
 DETAILS: dict[str, tuple[str, str]] = {
     "generate-wind": (
@@ -328,6 +332,17 @@ def main(argv: list[str] | None = None) -> int:
     saved, sys.argv[0] = sys.argv[0], f"windswarm {name}"
     try:
         return int(getattr(importlib.import_module(module), func)(rest) or 0)
+    except ModuleNotFoundError as exc:
+        # the light install (pip install .) reads, verifies and fetches winds; the rest
+        # needs the full set
+        if (exc.name or "").split(".")[0] not in FULL_ONLY:
+            raise
+        print(
+            f"windswarm {name}: needs {exc.name}, which the light install leaves out; "
+            "install the full set with `pip install -r environment.txt`",
+            file=sys.stderr,
+        )
+        return 1
     finally:
         sys.argv[0] = saved
 

@@ -54,6 +54,31 @@ def _fill_defaults(schema: dict[str, Any], value: dict[str, Any]) -> dict[str, A
     return out
 
 
+def _is_integer(checker, instance) -> bool:
+    # JSON Schema counts 9.0 as an integer; the code then fails on range(9.0) naming no
+    # key, so here an integer key takes an int only (a bool is no integer either)
+    return isinstance(instance, int) and not isinstance(instance, bool)
+
+
+_Validator = jsonschema.validators.extend(
+    jsonschema.Draft202012Validator,
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine("integer", _is_integer),
+)
+
+
+def _float_for_integer(err: jsonschema.ValidationError) -> bool:
+    """Whether ``err`` is an integer key given a whole float (``n: 9.0``)."""
+    types = err.validator_value if err.validator == "type" else ()
+    types = [types] if isinstance(types, str) else list(types)
+    return (
+        "integer" in types
+        and isinstance(err.instance, float)
+        and err.instance == err.instance  # not NaN
+        and abs(err.instance) != float("inf")
+        and err.instance.is_integer()
+    )
+
+
 def validate_config(config: dict[str, Any], source: str = "<config>") -> dict[str, Any]:
     """Validate ``config`` against the schema and return it with defaults filled in.
 
@@ -63,7 +88,7 @@ def validate_config(config: dict[str, Any], source: str = "<config>") -> dict[st
         Naming the file and the dotted key at fault, e.g. ``swarm.k: -1 is less than 1``.
     """
     schema = load_schema()
-    validator = jsonschema.Draft202012Validator(schema)
+    validator = _Validator(schema)
     errors = sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path))
     if errors:
         lines = []
@@ -73,6 +98,11 @@ def validate_config(config: dict[str, Any], source: str = "<config>") -> dict[st
                 extra = sorted(set(err.instance) - set(err.schema.get("properties", {})))
                 where = f"{key}." if err.absolute_path else ""
                 lines.append(f"unknown key(s) {', '.join(where + e for e in extra)}")
+            elif _float_for_integer(err):
+                lines.append(
+                    f"{key}: {err.instance!r} is a float where an integer is needed; "
+                    f"write {int(err.instance)}"
+                )
             else:
                 lines.append(f"{key}: {err.message}")
         raise ConfigError(f"{source}: invalid configuration:\n  " + "\n  ".join(lines))
@@ -85,9 +115,15 @@ def load_config(path: str | Path) -> dict[str, Any]:
     if not path.is_file():
         raise ConfigError(f"{path}: configuration file not found")
     try:
-        raw = yaml.safe_load(path.read_text()) or {}
+        raw = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if raw is None or raw == {}:
+        # an empty file would otherwise run as the schema's defaults, unannounced
+        raise ConfigError(
+            f"{path}: the profile is empty (no key, or comments only); write its sections, "
+            "e.g. starting from a copy of config/smoke.yaml"
+        )
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: a profile must be a mapping of sections")
     return validate_config(raw, source=str(path))

@@ -104,7 +104,8 @@ properties:
     items:
       type: string
       # the built-in names (windswarm.swarm.controllers.CONTROLLERS)
-      enum: [tracking, observer, integral, oracle]
+      enum: [tracking, observer, integral, oracle, residual, decoded_tracking, extrapolating,
+             lowpass_observer, fused_observer]
     description: >-
       Built-in classical controllers the workflow evaluates beside the learned models (a
       controller of your own is evaluated with windswarm evaluate --method module:Class).

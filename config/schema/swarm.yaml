@@ -154,7 +154,7 @@ properties:
   controller:
     type: string
     # the built-in names (windswarm.swarm.controllers.CONTROLLERS), or package.module:Class
-    pattern: "^(tracking|observer|integral|oracle|[^:\\s]+:[A-Za-z_][A-Za-z0-9_]*)$"
+    pattern: "^(tracking|observer|integral|oracle|residual|decoded_tracking|extrapolating|lowpass_observer|fused_observer|[^:\\s]+:[A-Za-z_][A-Za-z0-9_]*)$"
     description: >-
       Compensation controller of `windswarm rollout`: tracking (none), observer, integral,
       oracle, or the import path package.module:Class of a CompensationController subclass.

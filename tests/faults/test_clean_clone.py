@@ -65,3 +65,27 @@ def test_check_clean_names_stray_and_changed_files(clone):
         stray.unlink()
         readme.write_bytes(original)
     assert _check(clone).returncode == 0
+
+
+def test_a_venv_and_a_left_lock_leave_the_clone_clean(clone):
+    # before: `python -m venv .venv`, the usual first step, showed up as untracked
+    venv = clone / ".venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    assert (venv / "pyvenv.cfg").is_file()
+    # a run killed while it holds its output's lock leaves the lock file behind
+    out = clone / "checkpoints" / "full" / "seed0.pt"
+    hold = (
+        "import time\nfrom windswarm.training.checkpoint import output_lock\n"
+        f"with output_lock({str(out)!r}):\n    print('held', flush=True)\n    time.sleep(60)\n"
+    )
+    holder = subprocess.Popen([sys.executable, "-c", hold], stdout=subprocess.PIPE, text=True)
+    assert holder.stdout.readline().strip() == "held"
+    holder.kill()
+    holder.wait()
+    assert out.with_name("seed0.pt.lock").is_file()
+    try:
+        result = _check(clone)
+        assert result.returncode == 0, result.stderr
+    finally:
+        shutil.rmtree(venv)
+        out.with_name("seed0.pt.lock").unlink()

@@ -137,8 +137,11 @@ def _schema_names():
 def test_builtins_are_registered_and_the_schema_lists_exactly_them():
     from windswarm.swarm.controllers import CONTROLLERS
 
-    builtins = [n for n, c in CONTROLLERS.items() if c.__module__ == "windswarm.swarm.controllers"]
-    assert builtins == ["tracking", "observer", "integral", "oracle"]
+    package = ("windswarm.swarm.controllers", "windswarm.swarm.estimators")
+    builtins = [n for n, c in CONTROLLERS.items() if c.__module__ in package]
+    assert builtins[:4] == ["tracking", "observer", "integral", "oracle"]
+    estimators = ["residual", "decoded_tracking", "extrapolating", "lowpass_observer"]
+    assert builtins[4:] == [*estimators, "fused_observer"]
     swarm_names, classical = _schema_names()
     # a built-in registered with @register_controller must be added to both schema lists
     assert swarm_names == builtins and classical == builtins

@@ -1,4 +1,4 @@
-"""The kNN graph equals a brute-force reference, and its compiled kernel equals torch.topk."""
+"""The kNN graph orders robots by (distance^2, index): a stable sort, a brute force, the kernel."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from windswarm.swarm.formation import lattice
-from windswarm.swarm.graph import RunningKnn, knn, knn_topk
+from windswarm.swarm.graph import RunningKnn, knn, knn_sort
 
 
 def brute_force(positions: torch.Tensor, k: int) -> list[list[list[tuple[float, int]]]]:
@@ -19,6 +19,14 @@ def brute_force(positions: torch.Tensor, k: int) -> list[list[list[tuple[float, 
             rows.append([pair for pair in d if pair[1] != i][:k])
         out.append(rows)
     return out
+
+
+def stable_sort_reference(positions: torch.Tensor, k: int) -> torch.Tensor:
+    """Neighbour indices by ``torch.sort(stable=True)`` of the squared distances, k first."""
+    diff = positions[:, None, :, :] - positions[:, :, None, :]
+    d2 = diff[..., 0] * diff[..., 0] + diff[..., 1] * diff[..., 1]
+    d2 = d2 + torch.diag(torch.full((positions.shape[1],), float("inf"), dtype=d2.dtype))
+    return torch.sort(d2, dim=-1, stable=True).indices[..., : min(k, positions.shape[1] - 1)]
 
 
 @pytest.mark.parametrize(("n", "k"), [(9, 1), (25, 4), (25, 12), (25, 24), (16, 40), (2, 1)])
@@ -35,17 +43,23 @@ def test_knn_equals_brute_force(n, k):
     torch.testing.assert_close(rel_pos[0], expected, rtol=0, atol=0)
 
 
-def test_knn_on_a_lattice_with_ties():
-    # equal distances: the indices may be any of the tied robots, the distances may not
-    positions = lattice(5, 0.8)[None]
+def test_equal_distances_go_to_the_lower_index():
+    # the centre of a 3 x 3 lattice has four robots at one spacing and four at sqrt(2)
+    neighbors, _ = knn(lattice(3, 0.8)[None], 8)
+    assert neighbors[0, 4].tolist() == [1, 3, 5, 7, 0, 2, 6, 8]
+    # a corner: two at one spacing, then the diagonal, then two at two spacings
+    assert neighbors[0, 0].tolist() == [1, 3, 4, 2, 6, 5, 7, 8]
+
+
+def test_exact_lattice_equals_the_brute_force_order():
+    # float64 lattice distances are exact, so Python's sort of (d, j) is the reference too
+    positions = lattice(5, 0.8).double()[None]
     neighbors, rel_pos = knn(positions, 12)
     ref = brute_force(positions, 12)
+    assert neighbors[0].tolist() == [[j for _, j in row] for row in ref[0]]
     got = (rel_pos**2).sum(-1)[0]
     want = torch.tensor([[d for d, _ in row] for row in ref[0]], dtype=torch.float64)
     torch.testing.assert_close(got, want)
-    i = torch.arange(25)[:, None]
-    assert not (neighbors[0] == i).any()  # no self loops
-    assert (neighbors[0].sort(-1).values.diff(dim=-1) > 0).all()  # no repeats
 
 
 def _tie_heavy_positions(side: int, teams: int, seed: int) -> list[torch.Tensor]:
@@ -60,15 +74,26 @@ def _tie_heavy_positions(side: int, teams: int, seed: int) -> list[torch.Tensor]
 
 
 @pytest.mark.parametrize("side", [2, 3, 5, 7, 10])
-@pytest.mark.parametrize("k", [1, 2, 8, 12, 16, 17, 20])
-def test_kernel_breaks_ties_as_torch_topk(side, k):
-    # the neighbour order sets sum_j r_ij's rounding: it must be topk's, ties included
+@pytest.mark.parametrize("k", [1, 2, 8, 12, 16, 17, 20, 99])
+def test_kernel_equals_a_stable_sort_on_tie_heavy_lattices(side, k):
+    # the neighbour order sets sum_j r_ij's rounding: it must be the stable sort's
     for pos in _tie_heavy_positions(side, 6, seed=side * 100 + k):
         for dtype in (torch.float32, torch.float64):
             p = pos.to(dtype)
-            got, want = knn(p, k), knn_topk(p, k)
+            got, want = knn(p, k), knn_sort(p, k)
+            assert torch.equal(got[0], stable_sort_reference(p, k))
             assert torch.equal(got[0], want[0]) and torch.equal(got[1], want[1])
             assert got[1].dtype == want[1].dtype == dtype
+
+
+@pytest.mark.parametrize(("E", "n", "k"), [(8, 25, 12), (4, 100, 12), (16, 9, 8), (3, 50, 49)])
+def test_kernel_equals_a_stable_sort_on_random_positions(E, n, k):
+    g = torch.Generator().manual_seed(E * n + k)
+    for dtype in (torch.float32, torch.float64):
+        p = 10 * torch.rand(E, n, 2, generator=g, dtype=dtype)
+        got = knn(p, k)
+        assert torch.equal(got[0], stable_sort_reference(p, k))
+        assert torch.equal(got[1], knn_sort(p, k)[1])
 
 
 def test_running_graph_is_knn_whatever_the_history():
@@ -78,22 +103,30 @@ def test_running_graph_is_knn_whatever_the_history():
     steps = [lattice(5, 0.8).float() + 0.1 * torch.randn(4, 25, 2, generator=g)]
     for _ in range(30):
         steps.append(steps[-1] + 0.05 * torch.randn(4, 25, 2, generator=g))
-    for pos in steps + steps[::-1] + steps[::3]:
-        got, want = running(pos, 12), knn_topk(pos, 12)
+    exact = lattice(5, 0.8).float().expand(4, 25, 2)  # ties after a history without
+    for pos in steps + [exact] + steps[::-1] + [exact] + steps[::3]:
+        got, want = running(pos, 12), knn_sort(pos, 12)
         assert torch.equal(got[0], want[0]) and torch.equal(got[1], want[1])
     with pytest.raises(ValueError, match="4 teams of 25 robots"):
         running(steps[0][:2], 12)
 
 
-def test_non_finite_positions_take_torch_topk():
+def test_non_finite_positions_take_the_stable_sort():
     pos = lattice(3, 0.8)[None].clone()
     pos[0, 4, 0] = float("nan")
-    got, want = knn(pos, 4), knn_topk(pos, 4)
+    got, want = knn(pos, 4), knn_sort(pos, 4)
     assert torch.equal(got[0], want[0])
     torch.testing.assert_close(got[1], want[1], equal_nan=True, rtol=0, atol=0)
 
 
-def test_half_precision_positions_take_torch_topk():
+def test_overflowing_distances_take_the_stable_sort():
+    # finite positions whose squared distance is inf in float32: the reference decides
+    pos = torch.tensor([[[0.0, 0.0], [3e19, 0.0], [-3e19, 0.0], [1.0, 0.0]]])
+    got, want = knn(pos, 3), knn_sort(pos, 3)
+    assert torch.equal(got[0], want[0]) and torch.equal(got[1], want[1])
+
+
+def test_half_precision_positions_take_the_stable_sort():
     pos = lattice(4, 0.8) + 0.01 * torch.randn(1, 16, 2, generator=torch.Generator().manual_seed(2))
-    got, want = knn(pos.half(), 5), knn_topk(pos.half(), 5)
+    got, want = knn(pos.half(), 5), knn_sort(pos.half(), 5)
     assert torch.equal(got[0], want[0]) and got[1].dtype == torch.float16

@@ -20,8 +20,8 @@ from windswarm.wind.dataset import (
     file_sha256,
     read_index,
     split_ids,
-    verify_directory,
 )
+from windswarm.wind.verify import verify_wind
 
 
 @pytest.fixture
@@ -63,7 +63,7 @@ def test_sums_file_is_in_sha256sum_format(small_wind_dir):
 
 
 def test_verify_passes_on_intact_files(small_wind_dir, capsys):
-    assert verify_directory(small_wind_dir) == []
+    assert verify_wind(small_wind_dir).all_problems() == []
     assert cli(["verify", str(small_wind_dir)]) == 0
 
 

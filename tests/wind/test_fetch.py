@@ -17,8 +17,8 @@ import yaml
 from windswarm.cli import main as cli
 from windswarm.config import PROJECT_ROOT
 from windswarm.integrity import file_sha256, read_sums
-from windswarm.wind.dataset import verify_directory
 from windswarm.wind.fetch import FetchError, fetch, pack, part_path
+from windswarm.wind.verify import verify_wind
 
 
 class Release:
@@ -100,7 +100,7 @@ def test_fetch_downloads_files_that_verify(server, clone):
     url, release = server
     files = fetch(url, clone)
     assert [f.name for f in files] == ["wind_000.nc", "wind_001.nc", "wind_002.nc"]
-    assert verify_directory(clone) == []
+    assert verify_wind(clone).all_problems() == []
     # a second fetch finds the files in place and transfers nothing
     before = len([r for r in release.requests if r[0].endswith(".nc")])
     fetch(url, clone)
@@ -133,7 +133,7 @@ def test_a_broken_run_keeps_its_part_and_the_next_run_resumes_it(server, clone, 
     assert not (clone / "wind_002.nc").exists()
     assert cli(args) == 0
     assert ("wind_002.nc", f"bytes={kept}-") in release.requests
-    assert verify_directory(clone, ids=[2]) == []
+    assert verify_wind(clone, ids=[2]).all_problems() == []
 
 
 def test_a_corrupted_file_is_refused_named_and_not_kept(server, clone, capsys):
@@ -141,12 +141,14 @@ def test_a_corrupted_file_is_refused_named_and_not_kept(server, clone, capsys):
     release.corrupt.add("wind_001.nc")
     assert cli(["fetch", "--url", url, "--dest", str(clone)]) == 1
     err = capsys.readouterr().err
-    assert f"{clone / 'wind_001.nc'}: refused, sha256 of the download from {url}/wind_001.nc" in err
+    size = len(release.files["wind_001.nc"])
+    assert f"{clone / 'wind_001.nc'}: refused, sha256 of the {size} bytes downloaded from " in err
+    assert f"from {url}/wind_001.nc differs" in err
     assert "nothing was kept" in err
     assert not (clone / "wind_001.nc").exists() and not part_path(clone / "wind_001.nc").exists()
     assert sorted(p.name for p in clone.glob("*.nc")) == ["wind_000.nc"]  # the good one stays
     assert not [p for p in clone.iterdir() if p.name.startswith((".", "tmp"))]
-    assert verify_directory(clone, ids=[0]) == []
+    assert verify_wind(clone, ids=[0]).all_problems() == []
 
 
 def test_a_corrupted_local_file_is_replaced_by_the_verified_download(server, clone):
@@ -156,7 +158,7 @@ def test_a_corrupted_local_file_is_replaced_by_the_verified_download(server, clo
     data[500] ^= 0xFF
     (clone / "wind_000.nc").write_bytes(bytes(data))
     fetch(url, clone, ids=[0])
-    assert verify_directory(clone, ids=[0]) == []
+    assert verify_wind(clone, ids=[0]).all_problems() == []
 
 
 def test_without_a_url_fetch_says_the_release_is_not_published(clone, capsys):
@@ -183,7 +185,7 @@ def test_pack_builds_a_reproducible_archive_and_refuses_a_corrupted_file(
         expected = {"index.csv", "SHA256SUMS", "README.md", *read_sums(data / "SHA256SUMS")}
         assert sorted(names) == sorted(f"release/{n}" for n in expected)
         tar.extractall(tmp_path / "x", filter="data")
-    assert verify_directory(tmp_path / "x" / "release") == []
+    assert verify_wind(tmp_path / "x" / "release").all_problems() == []
     pack(data, tmp_path / "dist", name="release")
     assert archive.read_bytes() == first  # same files, same bytes
     bad = bytearray((data / "wind_002.nc").read_bytes())
@@ -211,7 +213,7 @@ def test_the_wind_stage_fetches_instead_of_generating(server, clone, tmp_path):
     assert "rule fetch_wind" in log and "rule generate_wind" not in log
     assert "rule verify_wind_field" in log
     assert ("wind_001.nc", None) in release.requests
-    assert verify_directory(clone, ids=[1]) == []
+    assert verify_wind(clone, ids=[1]).all_problems() == []
 
 
 def test_a_fetch_profile_without_url_or_manifest_is_refused(tmp_path):

@@ -20,7 +20,8 @@ name the tables and figures group the file under (default: the method's name). S
 ``--n`` values run one evaluation each in one process, which loads the winds once, and
 take as many ``--out`` files and ``--name`` values: ``--n 9 16 --name a b --out a.nc
 b.nc`` writes the files that ``--n 9 --name a --out a.nc`` and ``--n 16 --name b --out
-b.nc`` write, bit for bit.
+b.nc`` write, bit for bit. Each ``--out`` is checked (not a folder) and locked before
+anything runs: a second evaluation to the same file stops, naming the first's pid.
 
 ``windswarm export-results`` writes the compact per-episode results of evaluation files
 (:func:`windswarm.evaluation.results.write_compact`), e.g. the shipped methods' into
@@ -30,6 +31,7 @@ b.nc`` write, bit for bit.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import sys
@@ -144,12 +146,7 @@ def _checkpoint_method(args, method, profile_swarm, cfg):
     profile_train = dataclasses.asdict(section(load_config(args.config), "train", SACConfig))
     stale = ckpt.train_mismatch(sidecar.get("train", {}), profile_train, frozenset({"seed"}))
     if stale and not args.allow_train_mismatch:
-        raise ValueError(
-            f"{args.checkpoint} is stale: it was trained with other train settings than the "
-            f"profile {args.config}'s; retrain it (delete it, or windswarm train --fresh, or "
-            "snakemake --forcerun train_agent), or pass --allow-train-mismatch to evaluate "
-            "it anyway:\n  " + "\n  ".join(stale)
-        )
+        raise ValueError(_stale_message(args, sidecar, stale))
     if stale:
         _log("windswarm evaluate: evaluating a stale checkpoint:\n  " + "\n  ".join(stale))
     train_seed = int(sidecar.get("train", {}).get("seed", 0))
@@ -163,6 +160,36 @@ def _checkpoint_method(args, method, profile_swarm, cfg):
         swarm_mismatch="; ".join(mismatch),
     )
     return controller, swarm_cfg, train_seed, attrs
+
+
+def _stale_message(args, sidecar: dict, stale: list[str]) -> str:
+    """Why a checkpoint's training differs from the profile's, and what to do: nothing lost.
+
+    The sidecar records the profile it was trained with: another profile's checkpoint
+    (a smoke one under the default profile) is named as such, not as stale, and no
+    advice deletes or replaces the file (it may be committed work).
+    """
+    trained = str(sidecar.get("profile", {}).get("profile", "") or "?")
+    profile = str(load_config(args.config).get("profile", "") or "?")
+    keys = "\n  " + "\n  ".join(stale)
+    anyway = "or pass --allow-train-mismatch to evaluate it anyway"
+    model = sidecar.get("model", args.method)
+    seed = sidecar.get("train", {}).get("seed", 0)
+    own = (
+        f"windswarm train --config {args.config} --model {model} --seed {seed} --out "
+        "<a path of its own>"
+    )
+    if trained != profile:
+        return (
+            f"{args.checkpoint} was trained with profile {trained!r}, and {args.config} is "
+            f"profile {profile!r}, whose train section differs; evaluate it with a "
+            f"{trained!r} profile, train a checkpoint for {profile!r} ({own}), {anyway}:{keys}"
+        )
+    return (
+        f"{args.checkpoint} is stale: it was trained with other train settings than the "
+        f"profile {args.config}'s (the profile changed since); evaluate it with the profile "
+        f"it was trained with, train one for this profile ({own}), {anyway}:{keys}"
+    )
 
 
 def _check_own_name(controller, source: str) -> None:
@@ -251,10 +278,8 @@ def _controller(args, cfg, profile_swarm):
 def evaluate(argv: list[str]) -> int:
     """Entry point of ``windswarm evaluate``; returns the exit code."""
     args = _parser().parse_args(argv)
-    from windswarm.agents.registry import MODELS
     from windswarm.evaluation import protocol
-    from windswarm.evaluation.results import time_index
-    from windswarm.evaluation.run import evaluate_controller, load_protocol_winds, settings
+    from windswarm.evaluation.run import settings
     from windswarm.training import checkpoint as ckpt
 
     team_sizes = args.n or [None]
@@ -278,6 +303,41 @@ def evaluate(argv: list[str]) -> int:
         _log(f"windswarm evaluate: --variables: position_error and any of {choices}")
         return 2
 
+    problem = _bad_outputs(args.out)
+    if problem:  # before any evaluation runs: it would be lost at the write
+        _log(f"windswarm evaluate: {problem}")
+        return 2
+    with contextlib.ExitStack() as locks:
+        try:  # one writer per output: a second evaluation to the same --out stops here
+            for out in args.out:
+                locks.enter_context(ckpt.output_lock(out))
+        except ckpt.OutputBusyError as exc:
+            _log(f"windswarm evaluate: {exc}")
+            return 1
+        return _evaluate_locked(args, config, runs, names, variables)
+
+
+def _bad_outputs(outs: list[Path]) -> str | None:
+    """Why the ``--out`` files cannot be written, or None."""
+    if len(set(map(str, outs))) != len(outs):
+        return f"--out: a file is named twice ({' '.join(map(str, outs))})"
+    for out in outs:
+        if out.is_dir():
+            return f"--out {out}: is a folder; give the netCDF file to write, e.g. {out}/eval.nc"
+        parent = next((p for p in out.parents if p.exists()), None)
+        if parent is not None and not parent.is_dir():
+            return f"--out {out}: {parent} is a file, not a folder"
+    return None
+
+
+def _evaluate_locked(args, config, runs, names, variables) -> int:
+    """The evaluations of ``windswarm evaluate``, run while this process holds its --out locks."""
+    from windswarm.agents.registry import MODELS
+    from windswarm.evaluation import protocol
+    from windswarm.evaluation.results import time_index
+    from windswarm.evaluation.run import evaluate_controller, load_protocol_winds
+    from windswarm.training import checkpoint as ckpt
+
     try:  # every team size's controller first: a bad argument stops before any evaluation
         controllers = [_controller(args, cfg, profile_swarm) for cfg, profile_swarm in runs]
     except (ValueError, OSError, ckpt.CheckpointError) as exc:
@@ -288,21 +348,37 @@ def evaluate(argv: list[str]) -> int:
     winds = load_protocol_winds(config, runs[0][0], args.data_dir)
     for (cfg, _), resolved, out, name in zip(runs, controllers, args.out, names, strict=True):
         controller, swarm_cfg, train_seed, attrs = resolved
-        ds = evaluate_controller(
-            controller,
-            config,
-            data_dir=args.data_dir,
-            cfg=cfg,
-            swarm_cfg=swarm_cfg,
-            method=controller.name if args.method not in MODELS else args.method,
-            train_seed=int(train_seed),
-            attrs=attrs,
-            variables=variables,
-            winds=winds,
-        )
+        source = attrs.get("controller") or args.method or args.factory
+        try:
+            ds = evaluate_controller(
+                controller,
+                config,
+                data_dir=args.data_dir,
+                cfg=cfg,
+                swarm_cfg=swarm_cfg,
+                method=controller.name if args.method not in MODELS else args.method,
+                train_seed=int(train_seed),
+                attrs=attrs,
+                variables=variables,
+                winds=winds,
+            )
+        except (FloatingPointError, TypeError) as exc:  # a controller's bad force, named
+            if "SwarmEnv.step" not in str(exc):
+                raise
+            _log(f"windswarm evaluate: controller {controller.name!r} ({source}): {exc}")
+            return 1
         if name:
             ds.attrs["name"] = name
-        protocol.write(ds, out)
+        try:
+            protocol.write(ds, out)
+        except (OSError, RuntimeError) as exc:  # a full disk, a file-size limit
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+            _log(
+                f"windswarm evaluate: {out}: not written: writing it failed ({reason}); the "
+                "disk may be full or a file-size limit (ulimit -f) reached; its temporary file "
+                f"was removed and {out} is as it was before"
+            )
+            return 1
 
         err = ds["position_error"].isel(method=0, seed=0).mean(("robot", "episode")).values
         time = ds["time"].values

@@ -85,11 +85,11 @@ class EvalConfig:
     """Settings of the frozen evaluation (the ``evaluation`` section of a profile)."""
 
     seed: int = 0
-    """Root seed of the evaluation episodes and of the bootstrap generator."""
+    """Root seed of the evaluation episodes (and of the bootstrap generator)."""
     device: str = "cpu"
     """Torch device of the simulation and the policies (cpu if cuda is absent)."""
     num_threads: int = 1
-    """Torch intra-op threads during the evaluation, count (fixed for bitwise repeats)."""
+    """Torch intra-op threads during an evaluation, count (fixed for bitwise repeats)."""
     split: str = "test"
     """Wind split the episodes run in: test (frozen evaluation), val (design choices) or train."""
     episodes: int = 30
@@ -109,17 +109,18 @@ class EvalConfig:
     estimator: str = "mean"
     """Point estimate of every table and figure: mean, iqm, or auto (iqm_min_seeds rule)."""
     iqm_min_seeds: int = 3
-    """With estimator auto: the IQM when every learned method has this many seeds, count."""
+    """With estimator auto, the training seeds every learned method needs for the IQM, count."""
     ci_unit: str = "field"
-    """Independent unit of the CIs: field (episodes averaged per wind field) or episode."""
+    """Independent unit of the confidence intervals: field (episodes averaged per wind field)
+    or episode."""
     table_times: tuple[float, ...] = (0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0)
     """Columns of the ablation table, s (the last step stands for the episode end)."""
     classical: tuple[str, ...] = ("tracking", "observer", "oracle")
-    """Classical controllers the workflow evaluates beside the learned models."""
+    """Built-in classical controllers the workflow evaluates beside the learned models."""
     k_values: tuple[int, ...] = (2, 4, 8, 12, 16)
-    """Neighbourhood sizes of the sensitivity experiment (n fixed), count."""
+    """Neighbourhood sizes of the sensitivity experiment at n = evaluation.n, count."""
     n_values: tuple[int, ...] = (9, 16, 25, 36, 49, 64, 81, 100)
-    """Formation sizes (train x test) of the sensitivity experiment (k fixed), count."""
+    """Formation sizes of the sensitivity experiment (train x test, k fixed), count."""
 
     def __post_init__(self) -> None:
         self.table_times = tuple(float(t) for t in self.table_times)
@@ -235,51 +236,11 @@ def evaluate(
         ``variables`` on ``(method, seed, episode, robot, time)``, ``reynolds``
         (dimensionless) on ``(episode, time)``, ``field_id`` on ``episode``.
     """
-    unknown = set(variables) - set(RECORDED)
-    if unknown:
-        raise ValueError(f"unknown variable(s) {sorted(unknown)}; recorded: {list(RECORDED)}")
-    if cfg.episodes % winds.num_fields:
-        raise ValueError(
-            f"evaluation.episodes = {cfg.episodes}: must be a multiple of the "
-            f"{winds.num_fields} fields of split {cfg.split!r}, so that every field holds "
-            "equally many episodes"
-        )
+    _check_request(variables, cfg, winds)
     seed = episode_seed(cfg.seed)
-    parts, starts = [], []
-    for start in range(0, cfg.episodes, cfg.batch_envs):
-        size = min(cfg.batch_envs, cfg.episodes - start)
-        env = SwarmEnv(swarm_cfg, winds, size, seed, first_env=start)
-        fields = torch.arange(start, start + size) % winds.num_fields
-        part = rollout(env, controller, fields=fields)
-        starts.append(_starts(env))
-        parts.append(part.assign_coords(episode=np.arange(start, start + size)))
-    rec = xr.concat(parts, dim="episode") if len(parts) > 1 else parts[0]
-
-    values = {
-        "position_error": rec["position_error"],
-        "velocity_error": rec["velocity_error"],
-        "control_magnitude": rec["control_magnitude"],
-        "tracking_magnitude": rec["tracking_magnitude"],
-        "compensation_magnitude": _norm(rec["compensation"]),
-        "drag_magnitude": _norm(rec["drag"]),
-    }
-    data_vars: dict[str, Any] = {}
-    for name in variables:
-        units, long_name = RECORDED[name]
-        da = values[name].astype(np.float32).expand_dims(method=[method], seed=[train_seed])
-        data_vars[name] = da.transpose("method", "seed", "episode", "robot", "time").assign_attrs(
-            units=units, long_name=long_name
-        )
-    data_vars["reynolds"] = rec["reynolds"].assign_attrs(
-        units="1", long_name="Reynolds number of the flow, rho mean|w| L / mu"
-    )
-    data_vars["field_id"] = rec["field_id"]
-    start = np.concatenate(starts)  # (episodes, 2) m
-    for j, (name, units, long_name) in enumerate(START_VARIABLES):
-        data_vars[name] = xr.DataArray(start[:, j], dims="episode").assign_attrs(
-            units=units, long_name=long_name
-        )
-    ds = xr.Dataset(data_vars).drop_vars("axis", errors="ignore")
+    rec, starts = _run_episodes(controller, swarm_cfg, winds, cfg, seed)
+    ds = xr.Dataset(_data_vars(rec, starts, variables, method, train_seed))
+    ds = ds.drop_vars("axis", errors="ignore")
     ds["time"].attrs = {"units": "s", "long_name": "episode time"}
     ds["seed"].attrs = {"long_name": "training seed of the checkpoint (0: classical)"}
     ds.attrs = {
@@ -304,6 +265,72 @@ def evaluate(
         **(attrs or {}),
     }
     return ds
+
+
+def _check_request(variables: tuple[str, ...], cfg: EvalConfig, winds: WindBank) -> None:
+    unknown = set(variables) - set(RECORDED)
+    if unknown:
+        raise ValueError(f"unknown variable(s) {sorted(unknown)}; recorded: {list(RECORDED)}")
+    if cfg.episodes % winds.num_fields:
+        raise ValueError(
+            f"evaluation.episodes = {cfg.episodes}: must be a multiple of the "
+            f"{winds.num_fields} fields of split {cfg.split!r}, so that every field holds "
+            "equally many episodes"
+        )
+
+
+def _run_episodes(
+    controller: CompensationController,
+    swarm_cfg: SwarmConfig,
+    winds: WindBank,
+    cfg: EvalConfig,
+    seed: int,
+) -> tuple[xr.Dataset, np.ndarray]:
+    """The rollouts of every episode, ``batch_envs`` at a time, and their starts (m)."""
+    parts, starts = [], []
+    for start in range(0, cfg.episodes, cfg.batch_envs):
+        size = min(cfg.batch_envs, cfg.episodes - start)
+        env = SwarmEnv(swarm_cfg, winds, size, seed, first_env=start)
+        fields = torch.arange(start, start + size) % winds.num_fields
+        part = rollout(env, controller, fields=fields)
+        starts.append(_starts(env))
+        parts.append(part.assign_coords(episode=np.arange(start, start + size)))
+    rec = xr.concat(parts, dim="episode") if len(parts) > 1 else parts[0]
+    return rec, np.concatenate(starts)  # (episodes, 2) m
+
+
+def _data_vars(
+    rec: xr.Dataset,
+    start: np.ndarray,
+    variables: tuple[str, ...],
+    method: str,
+    train_seed: int,
+) -> dict[str, xr.DataArray]:
+    """The recorded ``variables`` (float32, CF attributes), reynolds, field ids, starts."""
+    values = {
+        "position_error": rec["position_error"],
+        "velocity_error": rec["velocity_error"],
+        "control_magnitude": rec["control_magnitude"],
+        "tracking_magnitude": rec["tracking_magnitude"],
+        "compensation_magnitude": _norm(rec["compensation"]),
+        "drag_magnitude": _norm(rec["drag"]),
+    }
+    data_vars: dict[str, Any] = {}
+    for name in variables:
+        units, long_name = RECORDED[name]
+        da = values[name].astype(np.float32).expand_dims(method=[method], seed=[train_seed])
+        data_vars[name] = da.transpose("method", "seed", "episode", "robot", "time").assign_attrs(
+            units=units, long_name=long_name
+        )
+    data_vars["reynolds"] = rec["reynolds"].assign_attrs(
+        units="1", long_name="Reynolds number of the flow, rho mean|w| L / mu"
+    )
+    data_vars["field_id"] = rec["field_id"]
+    for j, (name, units, long_name) in enumerate(START_VARIABLES):
+        data_vars[name] = xr.DataArray(start[:, j], dims="episode").assign_attrs(
+            units=units, long_name=long_name
+        )
+    return data_vars
 
 
 def write(ds: xr.Dataset, path: str | Path) -> Path:

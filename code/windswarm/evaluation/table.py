@@ -7,13 +7,15 @@
 - ``ablation_table.tex``, ``.md``, ``.csv``: position error (m) at the table times
   (``evaluation.table_times``, the paper's 0, 10, ..., 60 s) and over the whole episode,
   a mean-Re row, one row per method: the paper's rows (Table I) first, then the
-  classical controllers, then the learned variants beyond the paper, in separate
-  blocks. Each cell is the estimate and half the width of its 95 % CI; the CSV has both
-  ends. One estimator for the whole table (``evaluation.estimator``: the mean by default)
-  and one CI unit (``evaluation.ci_unit``: the wind field by default); the caption says
-  which. Non-finite scores are refused, naming the file. The lowest error of each column
-  is bold, among the methods that do not read the true drag (the oracle is the floor,
-  not a rival).
+  classical controllers, then the classical estimators of
+  :mod:`windswarm.evaluation.baselines` (their constants chosen on validation, named in the
+  label), then the learned variants beyond the paper, in separate blocks. Each cell is
+  the estimate and half the width of its 95 % CI; the CSV has both ends. One estimator
+  for the whole table (``evaluation.estimator``: the mean by default) and one CI unit
+  (``evaluation.ci_unit``: the wind field by default); the caption says which.
+  Non-finite scores are refused, naming the file. The lowest error of each column is
+  bold, among the methods that do not read the true drag (the oracle is the floor, not a
+  rival).
 - ``paper_comparison.md``: the mean (the paper's statistic) next to the paper's Table I
   value in each cell, and each method's error as a ratio to tracking only, ours (with a
   paired bootstrap CI) and the paper's.
@@ -51,9 +53,13 @@ PAPER_TABLE = {
 }
 PAPER_RE = (3.9e6, 4.3e6, 4.4e6, 5.6e6, 5.2e6, 5.3e6, 6.6e6)
 
+# the tuned rows of windswarm.evaluation.baselines at the profile's (the paper's) noise
+ESTIMATORS = ("residual", "decoded_tracking_reward", "decoded_tracking_position")
+ESTIMATORS += ("extrapolating", "lowpass_observer", "fused_observer")
 BLOCKS = (
     ("paper", "Methods of the paper (Table I)", tuple(PAPER_TABLE)),
     ("classical", "Classical controllers (not in the paper)", ("observer", "integral", "oracle")),
+    ("estimators", "Classical estimators beyond the observer (tuned on validation)", ESTIMATORS),
     (
         "beyond",
         "Learned variants beyond the paper",
@@ -81,6 +87,8 @@ class Table:
         Arrays over ``columns``.
     bold : dict of str to array of bool
     estimator : str
+    labels : dict of str to str
+        Row label of each method (:func:`row_label`).
     """
 
     columns: list[str]
@@ -90,6 +98,7 @@ class Table:
     estimates: dict[str, bootstrap.Estimate]
     bold: dict[str, np.ndarray]
     estimator: str
+    labels: dict[str, str]
 
 
 def ordered_rows(names: list[str]) -> list[tuple[str, str]]:
@@ -97,6 +106,14 @@ def ordered_rows(names: list[str]) -> list[tuple[str, str]]:
     known = {name for _, _, members in BLOCKS for name in members}
     rows = [(block, n) for block, _, members in BLOCKS for n in members if n in names]
     return rows + [("beyond", n) for n in names if n not in known]
+
+
+def row_label(name: str, results: dict[str, xr.Dataset]) -> str:
+    """The table label of ``name``: the shipped method's, or for a tuned estimator (the
+    ``estimators`` block) its record's, which names the constants chosen on validation."""
+    if name in ESTIMATORS and name in results:
+        return str(results[name].attrs.get("label") or name)
+    return LABELS.get(name, name)
 
 
 def _estimator(results: dict[str, xr.Dataset], names: list[str]) -> str:
@@ -152,7 +169,8 @@ def build_table(results: dict[str, xr.Dataset], times: list[float]) -> Table:
     best = rivals.min(axis=0)
     tie = (rivals == best).all(axis=0)  # e.g. the 0 s column, where every robot is on target
     bold = {n: (shown[n] == best) & ~tie & (n not in PRIVILEGED) for n in names}
-    return Table(columns, read, reynolds, rows, estimates, bold, estimator)
+    labels = {n: row_label(n, results) for n in names}
+    return Table(columns, read, reynolds, rows, estimates, bold, estimator, labels)
 
 
 # ---- writers
@@ -227,7 +245,7 @@ def write_csv(table: Table, path: Path) -> None:
                     [
                         block,
                         name,
-                        LABELS.get(name, name),
+                        table.labels[name],
                         column,
                         time,
                         e.estimator,
@@ -259,7 +277,7 @@ def write_markdown(table: Table, results: dict[str, xr.Dataset], path: Path) -> 
         for j in range(len(table.columns)):
             cell = _cell(e, j)
             cells.append(f"**{cell}**" if table.bold[name][j] else cell)
-        lines.append(f"| {LABELS.get(name, name)} | " + " | ".join(cells) + " |")
+        lines.append(f"| {table.labels[name]} | " + " | ".join(cells) + " |")
     path.write_text("\n".join(lines) + "\n")
 
 
@@ -293,7 +311,7 @@ def write_tex(table: Table, results: dict[str, xr.Dataset], path: Path) -> None:
         for j in range(ncol):
             cell = _cell(e, j).replace("±", "$\\pm$")
             cells.append(f"\\textbf{{{cell}}}" if table.bold[name][j] else cell)
-        label = LABELS.get(name, name).replace("_", "\\_")
+        label = table.labels[name].replace("_", "\\_")
         lines.append(f"{label} & " + " & ".join(cells) + " \\\\")
     caption = _describe(table, results).replace("%", "\\%").replace("±", "$\\pm$")
     lines += [

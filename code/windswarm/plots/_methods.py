@@ -19,6 +19,14 @@ COLORS = {
     "residual_dob": "tab:cyan",
     "full_prevcomp": "tab:pink",
     "mlp_base_prevcomp": "goldenrod",
+    # the classical estimators of windswarm.swarm.estimators (baselines table rows)
+    "residual": "darkcyan",
+    "decoded_tracking": "indigo",
+    "decoded_tracking_reward": "mediumpurple",
+    "decoded_tracking_position": "indigo",
+    "extrapolating": "crimson",
+    "lowpass_observer": "darkorange",
+    "fused_observer": "royalblue",
 }
 ESTIMATOR_NAMES = {"mean": "mean", "iqm": "IQM"}
 

@@ -17,47 +17,10 @@ import numpy as np
 from windswarm.cli import command_help
 from windswarm.plots import _style
 from windswarm.wind.dataset import open_field
+from windswarm.wind.spectral import energy_spectrum  # public: windswarm.wind.energy_spectrum
 
 TIMES = (0.0, 20.0, 40.0, 60.0)  # s, episode time of the curves
 FIT_RANGE = (4, 12)  # shells (units of 2 pi / L) of the fitted slope: forcing <= 2, grid 32
-
-
-def energy_spectrum(u: np.ndarray, v: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
-    """Shell-summed kinetic energy spectrum of (..., n, n) velocity fields.
-
-    Parameters
-    ----------
-    u, v : ndarray, shape (..., n, n)
-        Velocity components on the periodic grid ``x_i = i L / n``, m s-1.
-    length : float
-        Side ``L`` of the periodic square, m.
-
-    Returns
-    -------
-    k : ndarray, shape (n // 2 + 1,)
-        Shell centres, rad m-1 (multiples of ``2 pi / L``, from 0).
-    energy : ndarray, shape (..., n // 2 + 1)
-        E(k), m3 s-2; ``energy.sum(-1) * 2 pi / L`` equals ``mean((u**2 + v**2) / 2)``.
-    """
-    n = u.shape[-1]
-    u_hat = np.fft.rfft2(u) / n**2
-    v_hat = np.fft.rfft2(v) / n**2
-    density = 0.5 * (np.abs(u_hat) ** 2 + np.abs(v_hat) ** 2)
-    density[..., 1 : (n + 1) // 2] *= 2  # rfft keeps one of each +-kx pair
-    kx = np.fft.rfftfreq(n, d=1.0 / n)[None, :]
-    ky = np.fft.fftfreq(n, d=1.0 / n)[:, None]
-    shell = np.rint(np.hypot(kx, ky)).astype(int)
-    dk = 2 * np.pi / length
-    n_shells = n // 2 + 1
-    flat = density.reshape(*density.shape[:-2], -1)
-    index = np.broadcast_to(shell, density.shape[-2:]).ravel()
-    keep = index < n_shells  # the corner modes beyond the last full shell
-    energy = np.zeros((*density.shape[:-2], n_shells))
-    for s in range(n_shells):
-        energy[..., s] = flat[..., index == s].sum(-1)
-    lost = flat[..., ~keep].sum(-1)
-    energy[..., -1] += lost  # keeps the sum exact; shells past n/2 are incomplete anyway
-    return np.arange(n_shells) * dk, energy / dk
 
 
 def fitted_slope(k: np.ndarray, energy: np.ndarray, length: float) -> float:

@@ -46,21 +46,38 @@ the host in NumPy and numba; the tensors it hands out are on the device of the W
 """
 
 from windswarm.swarm.config import NOISE_PRESETS, SwarmConfig
-from windswarm.swarm.controllers import (
-    CONTROLLERS,
-    CompensationController,
-    DisturbanceObserver,
-    IntegralController,
-    Oracle,
-    TrackingOnly,
-    make_controller,
-    register_controller,
-    resolve_controller,
-)
-from windswarm.swarm.env import Observation, StepInfo, SwarmEnv
-from windswarm.swarm.graph import knn
-from windswarm.swarm.rollout import rollout
-from windswarm.swarm.winds import load_wind_split
+
+# the simulator's names load on first use (torch, numba), so that `SwarmConfig` and
+# `import windswarm.swarm.config` stay light (tests/test_imports.py)
+_LAZY = {
+    **dict.fromkeys(
+        [
+            "CONTROLLERS",
+            "CompensationController",
+            "DisturbanceObserver",
+            "IntegralController",
+            "Oracle",
+            "TrackingOnly",
+            "make_controller",
+            "register_controller",
+            "resolve_controller",
+        ],
+        "windswarm.swarm.controllers",
+    ),
+    **dict.fromkeys(["Observation", "StepInfo", "SwarmEnv"], "windswarm.swarm.env"),
+    "knn": "windswarm.swarm.graph",
+    "rollout": "windswarm.swarm.rollout",
+    "load_wind_split": "windswarm.swarm.winds",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     # configuration

@@ -21,6 +21,7 @@ sensor noise (m, m/s, Pa)   0.001, 0.001, 0.1       0.1, 0.1, 1.0
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, replace
 
 TARGETS = ("station", "line", "circle")
@@ -30,9 +31,27 @@ PREDICTIONS = ("paper", "substep")
 PREDICTION_STATES = ("measured", "true_state")
 REWARD_NORMS = ("l1", "l2")
 
+# The built-in compensation controllers, in the order they register (swarm/controllers.py,
+# swarm/estimators.py): the one list of their names. rules/common.smk reads it, and
+# tests/test_imports.py checks it against the registry and config/schema/*.yaml.
+BUILTIN_CONTROLLERS = (
+    "tracking",
+    "observer",
+    "integral",
+    "oracle",
+    "residual",
+    "decoded_tracking",
+    "extrapolating",
+    "lowpass_observer",
+    "fused_observer",
+)
+# a controller of your own: "package.module:Class" or "path/to/file.py:Class"
+IMPORT_PATH = re.compile(r"^(?P<module>[^:\s]+):(?P<attr>[A-Za-z_][A-Za-z0-9_]*)$")
+
 # (position m, velocity m/s, pressure Pa) standard deviations of the sensor noise
 NOISE_PRESETS: dict[str, tuple[float, float, float]] = {
     "paper": (0.001, 0.001, 0.1),
+    "mid": (0.01, 0.01, 0.3),  # between the two, where the classical estimators separate
     "code": (0.1, 0.1, 1.0),
     "none": (0.0, 0.0, 0.0),
 }
@@ -105,7 +124,7 @@ class SwarmConfig:
     state_prev_compensation: bool = False
     """Append the previous compensation force (N) to s_i: 9 features instead of 7."""
     reward_norm: str = "l1"
-    """Norm of the weighted displacement in the reward: ``l1`` (paper) or ``l2``."""
+    """Norm of the weighted displacement in the reward, ``l1`` (paper) or ``l2``."""
     reward_scale: float = 1.0
     """Factor of the reward, dimensionless (code-as-run: 1000 with ``l2``)."""
     reward_weights: tuple[float, float, float, float] = (1.0, 1.0, 10.0, 10.0)
@@ -121,7 +140,7 @@ class SwarmConfig:
     observer_cutoff_hz: float | None = None
     """Cut-off of the observer's first-order low-pass filter, Hz; None: no filter."""
     integral_gain: float = 1.0
-    """Integral gain of the ``integral`` controller, s-3 (acceleration units)."""
+    """Integral gain K_i of the ``integral`` controller, s-3 (acceleration units)."""
 
     def __post_init__(self) -> None:
         self.reward_weights = tuple(float(b) for b in self.reward_weights)
@@ -131,9 +150,6 @@ class SwarmConfig:
         _check_choice("prediction", self.prediction, PREDICTIONS)
         _check_choice("prediction_state", self.prediction_state, PREDICTION_STATES)
         _check_choice("reward_norm", self.reward_norm, REWARD_NORMS)
-        # the registry lives with the controllers, which import this module
-        from windswarm.swarm.controllers import check_controller_spec
-
         check_controller_spec(self.controller)
         if self.n < 1 or math.isqrt(self.n) ** 2 != self.n:
             raise ValueError(f"swarm.n = {self.n}: must be a perfect square (s x s lattice)")
@@ -174,10 +190,25 @@ class SwarmConfig:
         return self.drag_factor * self.force_bound_wind**2
 
     def with_noise(self, preset: str) -> SwarmConfig:
-        """A copy with the sensor noise of ``preset`` (``paper``, ``code`` or ``none``)."""
+        """A copy with the sensor noise of ``preset`` (``paper``, ``mid``, ``code`` or ``none``)."""
         _check_choice("noise preset", preset, tuple(NOISE_PRESETS))
         pos, vel, pres = NOISE_PRESETS[preset]
         return replace(self, noise_position=pos, noise_velocity=vel, noise_pressure=pres)
+
+
+def check_controller_spec(spec: str, key: str = "swarm.controller") -> None:
+    """Check that ``spec`` is a built-in controller name or has the form ``module:Class``.
+
+    The form only: the import (and the lookup of a name) waits for
+    :func:`windswarm.swarm.controllers.resolve_controller`, so a profile can be checked
+    without importing the simulator or the code it names.
+    """
+    if spec in BUILTIN_CONTROLLERS or (isinstance(spec, str) and IMPORT_PATH.match(spec)):
+        return
+    raise ValueError(
+        f"{key} = {spec!r}: unknown, choose one of {', '.join(BUILTIN_CONTROLLERS)} "
+        "or an import path package.module:Class"
+    )
 
 
 def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:

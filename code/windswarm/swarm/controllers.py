@@ -4,7 +4,9 @@
 A compensation controller maps an :class:`~windswarm.swarm.env.Observation` (features
 and kNN graph) to a force ``f_c`` of shape (E, n, 2) in newtons, within ``±force_bound``
 per axis; the robot applies ``u = u_tt + f_c``. Learned policies implement the same two
-methods. All classical controllers here are per robot and ignore the graph.
+methods. The classical controllers here are per robot and ignore the graph; the
+estimators of :mod:`windswarm.swarm.estimators` (residual feedback, decoded tracking, the
+extrapolating, low-pass and neighbour-fused observers) register beside them.
 
 A controller is named in a profile (``swarm.controller``) and on the command line
 (``windswarm rollout --controller``, ``windswarm evaluate --method``) either by a
@@ -40,11 +42,14 @@ from pathlib import Path
 
 import torch
 
-from windswarm.swarm.config import SwarmConfig
+from windswarm.swarm.config import (
+    BUILTIN_CONTROLLERS,
+    IMPORT_PATH,
+    SwarmConfig,
+    check_controller_spec,
+)
 from windswarm.swarm.env import Observation, SwarmEnv
 
-# "package.module:Class" or "path/to/file.py:Class"
-IMPORT_PATH = re.compile(r"^(?P<module>[^:\s]+):(?P<attr>[A-Za-z_][A-Za-z0-9_]*)$")
 NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 
 
@@ -171,8 +176,13 @@ class DisturbanceObserver(CompensationController):
             self.estimate = torch.zeros_like(e_v)
         f_hat = -(self.mass / self.dt) * e_v - self.previous
         self.estimate = self.estimate + self.alpha * (f_hat - self.estimate)
-        self.previous = (-self.estimate).clamp(-self.bound, self.bound)
+        # f_c[t] is remembered as applied (clipped): the next estimate subtracts it
+        self.previous = self.command(obs).clamp(-self.bound, self.bound)
         return self.previous
+
+    def command(self, obs: Observation) -> torch.Tensor:
+        """The force to apply before clipping, N: ``-g`` (subclasses change this only)."""
+        return -self.estimate
 
 
 @register_controller
@@ -235,20 +245,6 @@ class Oracle(CompensationController):
         return (-self.env.drag).clamp(-self.bound, self.bound)
 
 
-def check_controller_spec(spec: str, key: str = "swarm.controller") -> None:
-    """Check that ``spec`` is a registered name or has the form ``module:Class``.
-
-    The import itself waits for :func:`resolve_controller`, so a profile can be checked
-    without importing the code it names.
-    """
-    if spec in CONTROLLERS or (isinstance(spec, str) and IMPORT_PATH.match(spec)):
-        return
-    raise ValueError(
-        f"{key} = {spec!r}: unknown, choose one of {', '.join(CONTROLLERS)} "
-        "or an import path package.module:Class"
-    )
-
-
 def _import_module(module: str, spec: str, key: str):
     if module.endswith(".py"):
         path = Path(module)
@@ -300,9 +296,11 @@ def resolve_controller(spec: str, key: str = "swarm.controller") -> type[Compens
         Naming ``spec`` and what is wrong (unknown name, module not importable, no such
         attribute, not a :class:`CompensationController` subclass).
     """
-    check_controller_spec(spec, key)
-    if spec in CONTROLLERS:
+    if spec in CONTROLLERS:  # the built-ins and names registered in this process
         return CONTROLLERS[spec]
+    check_controller_spec(spec, key)  # the form module:Class, else "unknown" (names listed)
+    if spec in BUILTIN_CONTROLLERS:  # named in swarm/config.py but registered by no class
+        raise ValueError(f"{key} = {spec!r}: a built-in name no controller class registers")
     cls = import_object(spec, key)
     if not (isinstance(cls, type) and issubclass(cls, CompensationController)):
         raise ValueError(f"{key} = {spec!r}: {cls!r} is not a CompensationController subclass")
@@ -321,3 +319,8 @@ def make_controller(cfg: SwarmConfig, spec: str | None = None) -> CompensationCo
         A registered name or ``module:Class`` (see :func:`resolve_controller`).
     """
     return resolve_controller(spec or cfg.controller).from_config(cfg)
+
+
+# the built-in estimators beyond these (issues 23-24) register on import; imported last
+# because they subclass the classes above
+from windswarm.swarm import estimators as _estimators  # noqa: E402, F401

@@ -68,7 +68,7 @@ from windswarm.swarm.formation import Targets, lattice
 from windswarm.swarm.graph import RunningKnn, knn
 from windswarm.swarm.layout import components_first, components_last
 from windswarm.swarm.sensors import NoiseStream, pressure
-from windswarm.wind.sampler import VARIABLES, WindBank, WindQueryError
+from windswarm.wind.sampler import VARIABLES, WindBank
 
 EPISODE_STREAM, NOISE_STREAM = 0, 1  # independent random streams of each environment
 
@@ -302,39 +302,24 @@ class SwarmEnv:
         cfg = self.cfg
         if self._step is None or self._step >= cfg.episode_steps:
             raise RuntimeError("step() called before reset() or after the episode ended")
-        if compensation.shape != (self.num_envs, self.n, 2):
-            raise ValueError(
-                f"compensation must have shape {(self.num_envs, self.n, 2)} (E, n, 2), "
-                f"got {tuple(compensation.shape)}"
-            )
-        f_c_in = compensation.detach().to("cpu", torch.float64).numpy()
+        f_c_in = self._compensation_array(compensation)
         f_c_in = np.minimum(np.maximum(f_c_in, -self.force_bound), self.force_bound)  # clamp
         f_c = components_first(f_c_in)
         r_true, v_true = self._position, self._velocity  # before the step (never changed in place)
-        try:
-            u = self._u_tt + f_c  # (2, E, n) N, held over the step
-            if cfg.drag_update == "step":
-                f_drag = self._drag
-                a = (u + f_drag) / cfg.mass
-                self._position, self._velocity = euler_held(
-                    self._position, self._velocity, a, cfg.dt, cfg.substeps
-                )
-            else:
-                f_drag = self._integrate_substeps(u)
+        u = self._u_tt + f_c  # (2, E, n) N, held over the step
+        if cfg.drag_update == "step":
+            f_drag = self._drag
+            a = (u + f_drag) / cfg.mass
+            self._position, self._velocity = euler_held(
+                self._position, self._velocity, a, cfg.dt, cfg.substeps
+            )
+        else:
+            f_drag = self._integrate_substeps(u)
 
-            measured_prev, u_tt_prev = self._measured, self._u_tt
-            self._step += 1
-            self._compensation = f_c
-            self._sense()
-        except WindQueryError as err:  # non-finite positions: name f_c if it is their source
-            if bool(torch.isfinite(compensation).all()):
-                raise
-            e, i, _ = (int(j) for j in (~torch.isfinite(compensation)).nonzero()[0])
-            raise FloatingPointError(
-                f"SwarmEnv.step: the compensation force has "
-                f"{int((~torch.isfinite(compensation)).sum())} non-finite value(s), first at "
-                f"environment {e}, robot {i}: the controller made them"
-            ) from err
+        measured_prev, u_tt_prev = self._measured, self._u_tt
+        self._step += 1
+        self._compensation = f_c
+        self._sense()
 
         if cfg.prediction_state == "measured":
             x_prev, v_prev = measured_prev[:4], measured_prev[2:4]
@@ -361,6 +346,50 @@ class SwarmEnv:
         )
         done = self._step == cfg.episode_steps
         return self._observe(e), self._tensor((-norm).astype(np.float32)), done, info
+
+    def _compensation_array(self, compensation: torch.Tensor | np.ndarray) -> np.ndarray:
+        """The controller's force as a float64 array (E, n, 2), N; refused unless finite.
+
+        NaN and +-inf are refused alike, naming the step, environment, robot and axis: a
+        clip would turn an infinite force into the bound and hide a broken controller.
+        """
+        step = f"SwarmEnv.step (step {self._step + 1} of {self.cfg.episode_steps})"
+        if isinstance(compensation, torch.Tensor):
+            f_c = compensation.detach().to("cpu", torch.float64).numpy()
+        elif isinstance(compensation, np.ndarray) and compensation.dtype.kind in "fiu":
+            f_c = compensation.astype(np.float64, copy=False)  # NumPy: accepted as is
+        else:
+            raise TypeError(
+                f"{step}: the compensation force must be a torch.Tensor or a NumPy array of "
+                f"shape {(self.num_envs, self.n, 2)} (E, n, 2) in N; the controller returned "
+                f"{type(compensation).__name__}"
+                + (f" of dtype {compensation.dtype}" if hasattr(compensation, "dtype") else "")
+            )
+        if f_c.shape != (self.num_envs, self.n, 2):
+            raise ValueError(
+                f"{step}: compensation must have shape {(self.num_envs, self.n, 2)} (E, n, 2), "
+                f"got {tuple(f_c.shape)}"
+            )
+        # a finite sum proves every entry finite; the exact test runs only when it is not
+        if not math.isfinite(f_c.sum()) and not np.isfinite(f_c).all():
+            bad = ~np.isfinite(f_c)
+            e, i, axis = (int(j) for j in np.argwhere(bad)[0])
+            kinds = ", ".join(
+                f"{int(m.sum())} {name}"
+                for name, m in (
+                    ("NaN", np.isnan(f_c)),
+                    ("+inf", np.isposinf(f_c)),
+                    ("-inf", np.isneginf(f_c)),
+                )
+                if m.any()
+            )
+            raise FloatingPointError(
+                f"{step}: the compensation force has {int(bad.sum())} non-finite value(s), "
+                f"first at environment {e}, robot {i}: the controller made them ({kinds}; "
+                f"the first is {f_c[e, i, axis]} on axis {'xy'[axis]}; a force must be finite: "
+                f"only a finite one is clipped to +-{self.force_bound:g} N)"
+            )
+        return f_c
 
     # ------------------------------------------------------------------ privileged views
 

@@ -24,10 +24,13 @@ only after its sidecar (which records the new sha256 and, as ``previous_weights_
 the one of the file it replaces), so a kill between the two leaves a pair that still
 checks.
 
-Nothing non-finite is saved and nothing unchecked is loaded: :func:`save_checkpoint`
+Nothing non-finite is saved and nothing untrusted is unpickled: :func:`save_checkpoint`
 refuses NaN or inf in any tensor of the state, naming each, and :func:`load_checkpoint`
-refuses a file whose bytes differ from its sidecar's ``weights_sha256`` or whose tensors
-are non-finite. :func:`train_mismatch` lists the training settings of a sidecar that
+checks the file's bytes against its sidecar's ``weights_sha256`` before it deserialises
+anything, then loads it with ``torch.load(weights_only=True)`` (tensors and plain
+containers: a pickled object that would run code is refused), and refuses a ``.pt`` and
+sidecar of different runs or non-finite tensors. :func:`output_lock` keeps one writer per
+output path. :func:`train_mismatch` lists the training settings of a sidecar that
 differ from a profile's (:data:`UNTRAINED_KEYS` are left out: they do not change the
 weights).
 
@@ -37,17 +40,22 @@ weights).
    load_checkpoint    load, check bytes, finiteness and architecture (clear error otherwise)
    load_actor         the deterministic policy of a checkpoint, for evaluation
    nonfinite_tensors  names of the tensors of a state with NaN or inf
+   output_lock        one writer per output path (a second run names the holder's pid)
    train_mismatch     training settings of a sidecar that differ from a profile's
    CheckpointError
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
+import pickle
 import subprocess
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -112,8 +120,63 @@ def git_commit(root: Path = PROJECT_ROOT) -> str:
         return "unknown"
 
 
+class OutputBusyError(CheckpointError):
+    """Another process holds the lock of an output path; the message names its pid."""
+
+
+@contextlib.contextmanager
+def output_lock(path: str | Path) -> Iterator[Path]:
+    """Hold ``<path>.lock`` for as long as this process writes ``path``.
+
+    One writer per output: a second run to the same path (``windswarm train`` or
+    ``windswarm evaluate --out``) stops at once, naming the holder's pid, instead of both
+    writing and one result silently replacing the other. The lock is an ``flock`` on the
+    file, so a killed holder releases it; the file (git-ignored, ``*.lock``) is removed
+    when the holder ends normally.
+
+    Raises
+    ------
+    OutputBusyError
+        The path is being written by another process.
+    """
+    lock = Path(path).with_name(Path(path).name + ".lock")
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise OutputBusyError(
+                f"{path}: another run is writing it (pid {holder}, lock {lock}); wait for it "
+                "to end, or write to another path"
+            ) from None
+        try:  # the holder that just ended may have removed the file we opened: open anew
+            same = os.fstat(fd).st_ino == os.stat(lock).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield lock
+    finally:
+        lock.unlink(missing_ok=True)  # while held: nobody else holds this file
+        os.close(fd)
+
+
 def _write_temp(path: Path, write) -> Path:
-    """Write a temporary file beside ``path`` (fsync-ed) and return its path."""
+    """Write a temporary file beside ``path`` (fsync-ed) and return its path.
+
+    Raises
+    ------
+    CheckpointError
+        The write failed (a full disk, a file-size limit): names ``path`` and the cause;
+        the temporary file is removed and an earlier ``path`` is kept.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -121,10 +184,27 @@ def _write_temp(path: Path, write) -> Path:
             write(f)
             f.flush()
             os.fsync(f.fileno())
+    except (OSError, RuntimeError) as exc:
+        # torch.save reports a short write as "unexpected pos N vs M": name the file and
+        # the likely causes instead
+        Path(tmp).unlink(missing_ok=True)
+        raise CheckpointError(
+            f"{path}: not written: writing it failed ({_reason(exc)}); the disk may be full "
+            "or a file-size limit (ulimit -f) reached"
+            + (f"; {path} is kept as it was" if path.exists() else "")
+        ) from exc
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return Path(tmp)
+
+
+def _reason(exc: BaseException) -> str:
+    """One line for a write error: the errno's text, else the message's last line."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    return lines[-1] if lines else type(exc).__name__
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -275,8 +355,31 @@ def architecture_diff(found: dict[str, Any], expected: dict[str, Any]) -> list[s
     ]
 
 
+# the first bytes of the files a checkpoint could be confused with; reading them is not
+# deserialisation, so a wind field given as a checkpoint is named before anything else
+_MAGIC = {
+    b"PK\x03\x04": "torch",  # torch.save's zip archive
+    b"\x89HDF": "an HDF5 / netCDF-4 file (a wind field or an evaluation record?)",
+    b"CDF\x01": "a netCDF-3 file (a wind field or an evaluation record?)",
+    b"CDF\x02": "a netCDF-3 file (a wind field or an evaluation record?)",
+    b"\x80\x02": "a bare pickle (torch.save(..., _use_new_zipfile_serialization=False))",
+}
+
+
+def _kind(path: Path) -> str:
+    """``"torch"`` for a torch zip archive, else a description of what the file is."""
+    with path.open("rb") as f:
+        head = f.read(4)
+    for magic, kind in _MAGIC.items():
+        if head.startswith(magic):
+            return kind
+    return f"not a torch checkpoint (it starts with {head!r})"
+
+
 def check_bytes(path: str | Path) -> dict[str, Any]:
     """Compare the sha256 of ``path`` with its sidecar's ``weights_sha256``.
+
+    Reads the file's bytes and its JSON sidecar only: nothing is unpickled.
 
     Returns
     -------
@@ -296,7 +399,9 @@ def check_bytes(path: str | Path) -> dict[str, Any]:
         expected = sidecar["weights_sha256"]
     except FileNotFoundError:
         raise CheckpointError(
-            f"{path}: its sidecar {side} is missing, so its bytes cannot be checked"
+            f"{path}: its sidecar {side} is missing, so its bytes cannot be checked and the "
+            "file is not unpickled; restore the sidecar beside it (git checkout, "
+            "checkpoints/SHA256SUMS), or train it again into another path"
         ) from None
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise CheckpointError(
@@ -307,13 +412,69 @@ def check_bytes(path: str | Path) -> dict[str, Any]:
         raise CheckpointError(
             f"{path}: the file is damaged or was changed: its sha256 is {found}, its sidecar "
             f"{side} records weights_sha256 {expected}; restore it (git checkout, "
-            "checkpoints/SHA256SUMS) or delete it to train it again"
+            "checkpoints/SHA256SUMS) or train it again into another path"
         )
     return sidecar
 
 
+def _check_pair(path: Path, payload: dict[str, Any], sidecar: dict[str, Any]) -> None:
+    """Refuse a ``.pt`` whose contents are not the run its sidecar describes.
+
+    The bytes may be the sidecar's ``weights_sha256`` or, after a kill between the two
+    renames of :func:`save_checkpoint`, its ``previous_weights_sha256``: an earlier save
+    of the same run. Either way the run's training settings (seed included) and
+    architecture must be the sidecar's, and only the current bytes may carry the
+    sidecar's global step: two runs writing one path can no longer leave one run's
+    weights under the other's sidecar.
+    """
+    current = sha256_file(path) == sidecar.get("weights_sha256")
+    problems = []
+    if "arch" in sidecar and payload.get("arch") != sidecar["arch"]:
+        problems.append("architecture")
+    saved = payload.get("state", {}).get("config")
+    if saved is not None and "train" in sidecar:
+        a, b = json.loads(json.dumps(saved, default=str)), sidecar["train"]
+        problems += [
+            f"train.{k}: .pt {a.get(k)!r}, sidecar {b.get(k)!r}"
+            for k in sorted(set(a) | set(b))
+            if a.get(k) != b.get(k)
+        ]
+    step = int(payload.get("global_step", -1))
+    if current and step != int(sidecar.get("global_step", step)):
+        problems.append(f"global step: .pt {step}, sidecar {sidecar.get('global_step')}")
+    if not current and step > int(sidecar.get("global_step", step)):
+        problems.append(
+            f"global step: .pt {step}, after the sidecar's {sidecar.get('global_step')}"
+        )
+    if problems:
+        raise CheckpointError(
+            f"{path} and its sidecar {sidecar_path(path)} are not one run's (two runs wrote "
+            "this path?): " + "; ".join(problems) + "; refusing the pair (train it again "
+            "with --fresh, or restore both files)"
+        )
+
+
+def _unpickle(path: Path, map_location: str | torch.device = "cpu") -> Any:
+    """``torch.load`` with ``weights_only=True``: tensors and plain containers, never code."""
+    try:
+        return torch.load(path, map_location=map_location, weights_only=True)
+    except pickle.UnpicklingError as exc:
+        first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+        raise CheckpointError(
+            f"{path}: holds objects other than tensors and plain containers, which are never "
+            f"unpickled here (torch.load weights_only=True refused it: {first})"
+        ) from exc
+    except Exception as exc:  # noqa: BLE001 - any reading failure is reported the same way
+        raise CheckpointError(f"{path}: not a readable torch checkpoint ({exc})") from exc
+
+
 def load_checkpoint(path: str | Path, arch: dict[str, Any] | None = None) -> dict[str, Any]:
     """Load a checkpoint written by :func:`save_checkpoint`, checked.
+
+    Nothing is unpickled before it is trusted: the file's type is read from its first
+    bytes, its sha256 is compared with its sidecar's (a missing sidecar is named), and
+    only then is it loaded, with ``torch.load(weights_only=True)`` (tensors and plain
+    containers; a pickled object that would run code is refused).
 
     Parameters
     ----------
@@ -325,30 +486,30 @@ def load_checkpoint(path: str | Path, arch: dict[str, Any] | None = None) -> dic
     Raises
     ------
     CheckpointError
-        Missing file; bytes that differ from the sidecar's ``weights_sha256`` (or no
-        sidecar); not a windswarm checkpoint; another architecture; or NaN or inf in a
-        tensor of the state (each named).
+        Missing file; not a torch file (a wind field given as a checkpoint is named as
+        one); no sidecar; bytes that differ from the sidecar's ``weights_sha256``; objects
+        other than tensors and containers; weights and sidecar of different runs; not a
+        windswarm checkpoint; another architecture; or NaN or inf in a tensor of the state
+        (each named).
     """
     path = Path(path)
     if not path.is_file():
-        raise CheckpointError(f"{path}: checkpoint not found")
-    has_sidecar = sidecar_path(path).is_file()
-    if has_sidecar:  # before unpickling: damaged bytes can load as wrong numbers
-        check_bytes(path)
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # noqa: BLE001 - any unpickling failure is reported the same way
-        raise CheckpointError(f"{path}: not a readable torch checkpoint ({exc})") from exc
+        what = "a folder, not a file" if path.is_dir() else "not found"
+        raise CheckpointError(f"{path}: checkpoint {what}")
+    kind = _kind(path)
+    if kind != "torch":
+        raise CheckpointError(f"{path}: not a windswarm checkpoint: {kind}")
+    sidecar = check_bytes(path)  # before unpickling: damaged or foreign bytes stay bytes
+    payload = _unpickle(path)
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a windswarm SAC checkpoint (format {FORMAT!r})")
+    _check_pair(path, payload, sidecar)
     if arch is not None and payload["arch"] != arch:
         diff = "\n  ".join(architecture_diff(payload["arch"], arch))
         raise CheckpointError(
             f"{path}: checkpoint is of model {payload['arch'].get('name')!r}, which does not "
             f"match the requested model {arch.get('name')!r}:\n  {diff}"
         )
-    if not has_sidecar:
-        check_bytes(path)  # raises: the missing sidecar is named
     bad = nonfinite_tensors(payload.get("state", {}))
     if bad:
         raise CheckpointError(
@@ -461,6 +622,11 @@ def load_training_state(
         )
     for name, obj in {**nets, **optimizers}.items():
         obj.load_state_dict(state[name])
+    replay = Path(path).with_suffix(".replay.pt")  # x.resume.pt -> x.resume.replay.pt
+    if "replay" not in state and replay.is_file():
+        # a resume state saved before the replay moved into it: its replay file has no
+        # sidecar, so it is loaded here, as tensors only (the caller never unpickles it)
+        state["replay"] = _unpickle(replay)
     try:
         wall = float(json.loads(sidecar_path(path).read_text())["wall_time_s"])
     except (OSError, KeyError, ValueError):

@@ -10,6 +10,8 @@ it resumes from its last periodic save, curves included. A checkpoint that is al
 there is checked (bytes against its sidecar, finite weights, the settings it was trained
 with against the profile's ``train`` and ``swarm`` sections and the arguments) and kept
 if it passes; otherwise the command stops naming what differs (``--fresh`` retrains).
+One run per ``--out``: a second run to the same path stops at once, naming the pid of the
+first (:func:`~windswarm.training.checkpoint.output_lock`).
 """
 
 from __future__ import annotations
@@ -51,10 +53,8 @@ def train(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
     from windswarm.agents.registry import get_spec
     from windswarm.swarm.config import SwarmConfig
-    from windswarm.swarm.winds import load_wind_split
     from windswarm.training import checkpoint as ckpt
-    from windswarm.training.sac import SACConfig, run_name
-    from windswarm.training.sac import train as train_sac
+    from windswarm.training.sac import SACConfig
 
     try:
         get_spec(args.model)
@@ -70,6 +70,22 @@ def train(argv: list[str]) -> int:
     cfg = dataclasses.replace(cfg, **{k: v for k, v in overrides.items() if v is not None})
 
     out = Path(args.out)
+    try:
+        with ckpt.output_lock(out):  # one writer per output: a second run stops here
+            return _train_locked(args, argv, config, cfg, swarm_cfg, out)
+    except ckpt.OutputBusyError as exc:
+        _log(f"windswarm train: {exc}")
+        return 1
+
+
+def _train_locked(args, argv, config, cfg, swarm_cfg, out: Path) -> int:
+    """The rest of ``windswarm train``, run while this process holds the lock of ``out``."""
+    from windswarm.agents.registry import get_spec
+    from windswarm.swarm.winds import load_wind_split
+    from windswarm.training import checkpoint as ckpt
+    from windswarm.training.sac import run_name
+    from windswarm.training.sac import train as train_sac
+
     resume_files = [*ckpt.resume_paths(out), ckpt.sidecar_path(ckpt.resume_paths(out)[0])]
     if args.fresh:
         for path in (out, ckpt.sidecar_path(out), *resume_files):
@@ -113,7 +129,7 @@ def train(argv: list[str]) -> int:
     _log(f"windswarm train: {run_name(args.model, cfg.seed)} -> {out}")
     try:
         train_sac(cfg, args.model, swarm_cfg, out, winds, curves, meta=meta, log=_log)
-    except (ckpt.CheckpointError, FloatingPointError, ValueError, FileNotFoundError) as exc:
+    except (ckpt.CheckpointError, FloatingPointError, ValueError, OSError) as exc:
         _log(f"windswarm train: {exc}")
         return 1
     except KeyboardInterrupt:

@@ -28,7 +28,7 @@ from windswarm.agents.gcnn import AGGREGATIONS, make_graph
 from windswarm.agents.policy import Actor, SoftQNetwork
 from windswarm.agents.registry import architecture, build_actor, build_critic, get_spec
 from windswarm.swarm.config import SwarmConfig
-from windswarm.swarm.env import SwarmEnv
+from windswarm.swarm.env import Observation, SwarmEnv
 from windswarm.swarm.rng import make_generator
 from windswarm.training import checkpoint as ckpt
 from windswarm.training import heldout
@@ -42,65 +42,70 @@ class SACConfig:
     """Settings of a SAC training run (the ``train`` section of a profile)."""
 
     seed: int = 0
-    """Root seed: network initialisation, exploration noise, replay sampling, environments."""
+    """Root seed of the run: network initialisation, exploration noise, replay sampling,
+    environments."""
     device: str = "cpu"
     """Torch device of the networks and the simulator."""
     num_threads: int = 1
-    """Torch intra-op threads for this run (0: torch's default)."""
+    """Torch intra-op threads of the run, count (0: torch's default)."""
 
     # Algorithm specific arguments
     total_timesteps: int = 5_000_000
-    """Team-graph transitions to collect, summed over environments (paper: 5e6 steps)."""
+    """Team-graph transitions to collect, summed over environments, count (paper: 5e6 steps)."""
     num_envs: int = 8
-    """Environments stepped in lockstep; one step adds num_envs team graphs to the buffer."""
+    """Environments stepped in lockstep, count; one step adds num_envs team graphs to the buffer."""
     buffer_size: int = 200_000
     """Replay capacity, team graphs (paper: 2e5)."""
     gamma: float = 0.95
-    """Discount factor per control step (code-as-run; 1/15 s steps, horizon ~1.3 s)."""
+    """Discount factor per control step, dimensionless (code-as-run; 1/15 s steps, horizon
+    ~1.3 s)."""
     tau: float = 0.005
-    """Polyak rate of the target critics per update (code-as-run)."""
+    """Polyak rate of the target critics per update, dimensionless (code-as-run)."""
     batch_size: int | None = None
-    """Team graphs per update; null: 1024 // floor(sqrt(n)) (code-as-run, 204 at n = 25)."""
+    """Team graphs per update, count; null: 1024 // floor(sqrt(n)) (code-as-run, 204 at n = 25)."""
     learning_starts: int = 5000
-    """Transitions with uniform random actions before learning starts (code-as-run)."""
+    """Transitions with uniform random actions before learning starts, count (code-as-run)."""
     policy_lr: float = 1e-3
-    """Adam learning rate of the actor (paper)."""
+    """Adam learning rate of the actor, per update (paper)."""
     q_lr: float = 1e-3
-    """Adam learning rate of the critics (paper)."""
+    """Adam learning rate of the critics and the temperature, per update (paper)."""
     update_ratio: float = 1.0
-    """Gradient updates per collected transition (code-as-run: 1)."""
+    """Gradient updates per collected transition, ratio (code-as-run: 1)."""
     policy_frequency: int = 1
-    """Critic updates per actor (and temperature) update."""
+    """Critic updates per actor and temperature update, count."""
     target_network_frequency: int = 1
-    """Critic updates per soft update of the target critics."""
+    """Critic updates per soft update of the target critics, count."""
     alpha: float = 0.1
-    """Initial entropy temperature (code-as-run); the fixed one when autotune is false."""
+    """Initial entropy temperature, nats^-1 reward units (code-as-run); the fixed one when
+    autotune is false."""
     autotune: bool = True
     """Learn the temperature toward target_entropy (paper: learned)."""
     target_entropy: float | None = None
     """Target entropy of pi(. | s) per robot, nats; null: -dim(A) = -2 (code-as-run: -13)."""
     aggregation: str = "mean"
-    """Graph layers' neighbour term: mean (code-as-run; = sum with Theta2 / k) or sum (paper)."""
+    """Neighbour term of the graph layers: mean (code-as-run; = sum with Theta2 / k) or sum
+    (paper)."""
     normalize_obs: bool = True
-    """Scale node inputs by mean/std fitted once on the random seed steps, then frozen."""
+    """Scale the node inputs by their mean and std over the random seed steps, then frozen."""
     graph_layers: int = 2
-    """Graph layers of the GCNN encoders, 64 wide (paper: 2; code-as-run: 3)."""
+    """Graph layers of the GCNN encoders, each 64 wide (paper: 2; code-as-run: 3)."""
 
     # Plumbing
     log_every: int = 20_000
-    """Transitions between progress lines and training-curve rows."""
+    """Transitions between progress lines and training-curve rows, count."""
     checkpoint_every: int = 200_000
-    """Transitions between resumable saves (taken at the next episode end)."""
+    """Transitions between resumable saves, count (taken at the next episode end)."""
     eval_every: int = 200_000
-    """Transitions between held-out evaluations (taken at the next episode end); 0: none."""
+    """Transitions between held-out evaluations, count (taken at the next episode end); 0: none."""
     eval_envs: int = 4
     """Held-out episodes per evaluation (deterministic policy tanh(mu), fixed seed)."""
     eval_split: str = "val"
-    """Wind split of the held-out evaluation (curves only; never used for selection)."""
+    """Wind split of the held-out evaluation during training (curves only; never used for
+    selection)."""
     val_fields: int = 5
-    """Recorded train fields held out as the validation split (never trained on), count."""
+    """Recorded train fields held out as the validation split, count (never trained on)."""
     snapshots: tuple[int, ...] = ()
-    """Transitions at which a complete copy ``<out>.step<N>.pt`` is kept (budget studies:
+    """Transitions at which a complete copy ``<checkpoint>.step<N>.pt`` is kept (budget studies:
     nothing in the run depends on total_timesteps, so a snapshot is the shorter run)."""
 
     def __post_init__(self) -> None:
@@ -231,56 +236,19 @@ class SACLearner:
             whose weights are non-finite.
         """
         alpha = self.log_alpha.exp().item()
-        with torch.no_grad():
-            next_state_actions, next_state_log_pi, _ = self.actor.get_action(
-                data.next_obs, data.next_graph, rng
-            )
-            qf1_next_target = self.qf1_target(data.next_obs, next_state_actions, data.next_graph)
-            qf2_next_target = self.qf2_target(data.next_obs, next_state_actions, data.next_graph)
-            min_qf_next_target = (
-                torch.min(qf1_next_target, qf2_next_target) - alpha * next_state_log_pi
-            )  # (B, n)
-            # no terminal states: the episode end is a time limit, so targets always bootstrap
-            next_q_value = data.rewards + self.gamma * min_qf_next_target  # (B, n)
-
-        qf1_a_values = self.qf1(data.obs, data.actions, data.graph)  # (B, n)
-        qf2_a_values = self.qf2(data.obs, data.actions, data.graph)
-        qf1_loss = F.mse_loss(qf1_a_values, next_q_value)
-        qf2_loss = F.mse_loss(qf2_a_values, next_q_value)
-        qf_loss = qf1_loss + qf2_loss
+        # ALGO LOGIC: the critics toward the soft Bellman target
+        qf1_a_values, qf1_loss, qf2_loss, qf_loss = self._critic_losses(data, rng, alpha)
         check_finite_blaming("qf_loss (critics)", qf_loss, step, self.nets)
-
-        # optimize the model
         self.q_optimizer.zero_grad()
         qf_loss.backward()
         self.q_optimizer.step()
 
+        # ALGO LOGIC: the actor and the temperature, every policy_frequency updates
         out: dict[str, Tensor] = {}
         if updates % self.policy_frequency == 0:
-            pi, log_pi, _ = self.actor.get_action(data.obs, data.graph, rng)  # (B, n, 2), (B, n)
-            qf1_pi = self.qf1(data.obs, pi, data.graph)
-            qf2_pi = self.qf2(data.obs, pi, data.graph)
-            min_qf_pi = torch.min(qf1_pi, qf2_pi)
-            actor_loss = (alpha * log_pi - min_qf_pi).mean()
-            check_finite_blaming("actor_loss", actor_loss, step, self.nets)
+            out.update(self._actor_step(data, rng, alpha, step))
 
-            self.actor_optimizer.zero_grad()
-            # gradients of the actor only: the critics' weight gradients are not needed here
-            actor_loss.backward(inputs=list(self.actor.parameters()))
-            self.actor_optimizer.step()
-
-            if self.autotune:
-                alpha_loss = (
-                    -self.log_alpha.exp() * (log_pi.detach() + self.target_entropy)
-                ).mean()
-                self.a_optimizer.zero_grad()
-                alpha_loss.backward()
-                self.a_optimizer.step()
-                check_finite("alpha (temperature)", self.log_alpha, step)
-                out["losses/alpha_loss"] = alpha_loss.detach()
-            out["losses/actor_loss"] = actor_loss.detach()
-
-        # update the target networks
+        # ALGO LOGIC: the target critics, every target_network_frequency updates
         if updates % self.target_network_frequency == 0:
             with torch.no_grad():
                 # tau p + (1 - tau) p_target, all tensors in one call
@@ -298,6 +266,55 @@ class SACLearner:
                 "losses/alpha": self.log_alpha.detach().exp(),
             }
         )
+        return out
+
+    def _critic_losses(
+        self, data: Batch, rng: torch.Generator, alpha: float
+    ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """Q1(s, a) (B, n) and the losses of Q1, Q2 and their sum."""
+        with torch.no_grad():
+            next_state_actions, next_state_log_pi, _ = self.actor.get_action(
+                data.next_obs, data.next_graph, rng
+            )
+            qf1_next_target = self.qf1_target(data.next_obs, next_state_actions, data.next_graph)
+            qf2_next_target = self.qf2_target(data.next_obs, next_state_actions, data.next_graph)
+            min_qf_next_target = (
+                torch.min(qf1_next_target, qf2_next_target) - alpha * next_state_log_pi
+            )  # (B, n)
+            # no terminal states: the episode end is a time limit, so targets always bootstrap
+            next_q_value = data.rewards + self.gamma * min_qf_next_target  # (B, n)
+
+        qf1_a_values = self.qf1(data.obs, data.actions, data.graph)  # (B, n)
+        qf2_a_values = self.qf2(data.obs, data.actions, data.graph)
+        qf1_loss = F.mse_loss(qf1_a_values, next_q_value)
+        qf2_loss = F.mse_loss(qf2_a_values, next_q_value)
+        return qf1_a_values, qf1_loss, qf2_loss, qf1_loss + qf2_loss
+
+    def _actor_step(
+        self, data: Batch, rng: torch.Generator, alpha: float, step: int
+    ) -> dict[str, Tensor]:
+        """One step of the actor and (autotuned) of the temperature; their losses."""
+        pi, log_pi, _ = self.actor.get_action(data.obs, data.graph, rng)  # (B, n, 2), (B, n)
+        qf1_pi = self.qf1(data.obs, pi, data.graph)
+        qf2_pi = self.qf2(data.obs, pi, data.graph)
+        min_qf_pi = torch.min(qf1_pi, qf2_pi)
+        actor_loss = (alpha * log_pi - min_qf_pi).mean()
+        check_finite_blaming("actor_loss", actor_loss, step, self.nets)
+
+        self.actor_optimizer.zero_grad()
+        # gradients of the actor only: the critics' weight gradients are not needed here
+        actor_loss.backward(inputs=list(self.actor.parameters()))
+        self.actor_optimizer.step()
+
+        out: dict[str, Tensor] = {}
+        if self.autotune:
+            alpha_loss = (-self.log_alpha.exp() * (log_pi.detach() + self.target_entropy)).mean()
+            self.a_optimizer.zero_grad()
+            alpha_loss.backward()
+            self.a_optimizer.step()
+            check_finite("alpha (temperature)", self.log_alpha, step)
+            out["losses/alpha_loss"] = alpha_loss.detach()
+        out["losses/actor_loss"] = actor_loss.detach()
         return out
 
 
@@ -340,6 +357,28 @@ def snapshot_path(out: str | Path, step: int) -> Path:
     return out.with_name(f"{out.stem}.step{step}{out.suffix}")
 
 
+@dataclass
+class Counters:
+    """What a run has done so far: saved with its state, so that a resumed run goes on."""
+
+    global_step: int = 0
+    """Transitions collected, summed over environments."""
+    updates: int = 0
+    """Gradient updates made."""
+    episodes: int = 0
+    """Episodes completed (of num_envs environments each)."""
+    update_budget: float = 0.0
+    """Updates owed: update_ratio per transition once learning has started."""
+    last_save: int = 0
+    """global_step of the last resumable save."""
+    last_eval: int = 0
+    """global_step of the last held-out evaluation."""
+    next_log: int = 0
+    """global_step of the next curve row."""
+    fitted: bool = False
+    """Whether the input normalisation has been fitted (on the random seed steps)."""
+
+
 def train(
     cfg: SACConfig,
     model: str,
@@ -359,127 +398,180 @@ def train(
     from. Returns ``global_step``, ``updates``, ``wall_time_s`` and ``weights_sha256``;
     raises ``FloatingPointError`` naming the tensor and step if anything turns NaN or inf.
     """
-    # PLUMBING: seeding, threads, environments
-    spec = get_spec(model)
-    if cfg.num_threads > 0:
-        torch.set_num_threads(cfg.num_threads)
-    swarm_cfg = replace(swarm_cfg, state_prev_compensation=spec.prev_compensation)
-    torch.manual_seed(cfg.seed)
-    train_winds = winds("train")
-    eval_winds = winds(cfg.eval_split) if cfg.eval_every > 0 else None
-    device = train_winds.device
-    rng = make_generator(cfg.seed, device)  # every draw of the loop fills a tensor on device
-    n, E = swarm_cfg.n, cfg.num_envs
-    batch_size = cfg.batch_size or 1024 // math.isqrt(n)
-    agent_io = AgentIO(spec)
-
-    def make_envs(episode: int) -> SwarmEnv:
-        # episode j runs environment ids [j E, (j + 1) E): fresh, seeded streams every
-        # episode, so a run resumed at an episode boundary needs no simulator state
-        return SwarmEnv(swarm_cfg, train_winds, E, cfg.seed, first_env=episode * E)
-
-    envs = make_envs(0)
-
-    # ALGO LOGIC: networks, optimisers, temperature
-    arch = architecture(model, envs.obs_dim, cfg.aggregation, cfg.graph_layers)
-    learner = SACLearner.build(arch, cfg, device)
-    actor, log_alpha = learner.actor, learner.log_alpha
-    nets, optimizers = learner.nets, learner.optimizers
-    rb = ReplayBuffer(cfg.buffer_size, n, envs.k, arch["obs_dim"], arch["action_dim"], device)
-
-    # PLUMBING: resume from the last periodic save
-    c = dict(
-        global_step=0,
-        updates=0,
-        episodes=0,
-        update_budget=0.0,
-        last_save=0,
-        last_eval=0,
-        next_log=cfg.log_every,
-        fitted=False,
-    )  # counters, saved with the state
-    resume_path, replay_path = ckpt.resume_paths(out)
-    wall_time_before, saved_rows = 0.0, None
-    if resume_path.exists():
-        state, wall_time_before = ckpt.load_training_state(
-            resume_path, arch, nets, optimizers, asdict(cfg)
-        )
-        with torch.no_grad():
-            log_alpha.copy_(state["log_alpha"])
-        rng.set_state(state["rng"])
-        torch.set_rng_state(state["torch_rng"])
-        if "replay" in state:  # one file holds the whole resume state
-            rb.load_state_dict(state["replay"])
-        else:  # a resume state saved before the replay moved into it
-            rb.load_state_dict(torch.load(replay_path, map_location=device, weights_only=False))
-        saved_rows = state.get("curves")
-        c.update(state["counters"])
-        envs = make_envs(c["episodes"])
-        log(f"resumed {resume_path} at global step {c['global_step']}")
-    # the curve rows so far come from the resume state: the CSV may have been deleted
-    curve_writer = CurveWriter(curves, truncate_after=c["global_step"], rows=saved_rows)
-    progress = Progress(cfg.total_timesteps, c["global_step"], c["updates"], n, batch_size, log)
-    t_start = time.perf_counter() - wall_time_before
-
-    def save(path: Path, complete: bool, row: dict[str, float] | None = None) -> str:
-        wall_time = time.perf_counter() - t_start
-        state = ckpt.training_state(nets, optimizers)
-        state.update(
-            log_alpha=log_alpha.detach().clone(),
-            rng=rng.get_state(),
-            torch_rng=torch.get_rng_state(),
-            config=asdict(cfg),
-            counters={**c, "row": row or {}},
-        )
-        if not complete:  # the resume state: replay and curve rows too, in one file
-            state.update(replay=rb.state_dict(), curves=list(curve_writer.rows))
-        meta_all = {
-            "model": model,
-            "run_name": run_name(model, cfg.seed),
-            "train": asdict(cfg),
-            "swarm": asdict(swarm_cfg),
-            "git_commit": ckpt.git_commit(),
-            "wall_time_s": round(wall_time, 3),
-            "updates": c["updates"],
-            **(meta or {}),
-        }
-        return ckpt.save_checkpoint(
-            path,
-            arch=arch,
-            state=state,
-            global_step=c["global_step"],
-            complete=complete,
-            meta=meta_all,
-        )
+    # PLUMBING: seeding, threads, environments, networks, replay
+    run = _Run.start(cfg, model, swarm_cfg, out, winds, curves, meta, log)
+    E, n, t = cfg.num_envs, run.swarm_cfg.n, run.t
 
     # PLUMBING: start the game
-    obs = envs.reset()
-    agent_io.reset(envs)
-    x = agent_io.inputs(obs)  # (E, n, F) network input
-    episode_return = torch.zeros(E, n, device=device)
-    row: dict[str, float] = dict(c.pop("row", {}))
+    obs, x = run.reset()
+    episode_return = torch.zeros(E, n, device=run.device)
     losses: dict[str, torch.Tensor] = {}  # of the last update, read (a host sync) when logged
-    while c["global_step"] < cfg.total_timesteps:
+    while t.global_step < cfg.total_timesteps:
         # ALGO LOGIC: put action logic here
-        if c["global_step"] < cfg.learning_starts:
-            actions = torch.rand(E, n, 2, generator=rng, device=device) * 2 - 1  # unit box
-        else:
-            with torch.no_grad():
-                graph = make_graph(obs.neighbors, n, rel_pos=obs.rel_pos)
-                actions, _, _ = actor.get_action(x, graph, rng)  # (E, n, 2)
-            check_finite_blaming("actions of the actor", actions, c["global_step"], nets)
+        actions = run.act(obs, x)
 
-        # PLUMBING: execute the game and log data.
-        try:
-            next_obs, rewards, done, _ = envs.step(agent_io.compensation(actions))
-        except FloatingPointError as err:  # the simulator names its source; add the step
-            raise FloatingPointError(f"{err} (at global step {c['global_step']})") from err
-        next_x = agent_io.inputs(next_obs)
-        check_finite("reward from the simulator", rewards, c["global_step"])
-        check_finite("observation features from the simulator", next_x, c["global_step"])
+        # PLUMBING: execute the game and store the transition
+        next_obs, next_x, rewards, done = run.env_step(actions)
         episode_return += rewards
+        run.store(obs, x, actions, rewards, next_obs, next_x)
+        obs, x = next_obs, next_x
+        t.global_step += E
+
+        # ALGO LOGIC: training
+        if t.global_step >= cfg.learning_starts:
+            run.fit_normalisation()
+            t.update_budget += E * cfg.update_ratio
+        while t.update_budget >= 1.0:
+            t.update_budget -= 1.0
+            t.updates += 1
+            data = run.rb.sample(run.batch_size, run.rng)
+            losses.update(run.learner.update(data, run.rng, t.updates, t.global_step))
+
+        # PLUMBING: episode end and held-out evaluation
+        if done:
+            t.episodes += 1
+            run.row["charts/episode_return"] = episode_return.mean().item()  # per robot, summed
+            episode_return.zero_()
+            run.evaluate()
+
+        # PLUMBING: curve row and progress line
+        if t.global_step >= t.next_log or t.global_step >= cfg.total_timesteps:
+            run.write_row(losses)
+
+        # PLUMBING: snapshot, resumable save, next episode
+        if done and t.global_step < cfg.total_timesteps:
+            run.keep_snapshot()
+            run.save_resume_state(losses)
+            obs, x = run.reset(new_envs=True)
+
+    return run.finish()
+
+
+@dataclass(eq=False)
+class _Run:
+    """One SAC run between the steps of :func:`train`: its settings, state and files."""
+
+    cfg: SACConfig
+    model: str
+    swarm_cfg: SwarmConfig
+    out: Path
+    meta: dict[str, Any]
+    log: Callable[[str], None]
+    train_winds: WindBank
+    eval_winds: WindBank | None
+    rng: torch.Generator
+    agent_io: AgentIO
+    arch: dict[str, Any]
+    learner: SACLearner
+    rb: ReplayBuffer
+    batch_size: int
+    t: Counters
+    row: dict[str, float]
+    """The curve row being filled (its ``losses/*`` carry over to the next)."""
+    curve_writer: CurveWriter
+    progress: Progress
+    t_start: float
+    envs: SwarmEnv
+
+    @classmethod
+    def start(
+        cls,
+        cfg: SACConfig,
+        model: str,
+        swarm_cfg: SwarmConfig,
+        out: str | Path,
+        winds: Callable[[str], WindBank],
+        curves: str | Path,
+        meta: dict[str, Any] | None,
+        log: Callable[[str], None],
+    ) -> _Run:
+        """Seed, build the networks and the replay, and resume from a periodic save."""
+        spec = get_spec(model)
+        if cfg.num_threads > 0:
+            torch.set_num_threads(cfg.num_threads)
+        swarm_cfg = replace(swarm_cfg, state_prev_compensation=spec.prev_compensation)
+        torch.manual_seed(cfg.seed)
+        train_winds = winds("train")
+        eval_winds = winds(cfg.eval_split) if cfg.eval_every > 0 else None
+        device = train_winds.device
+        rng = make_generator(cfg.seed, device)  # every draw of the loop fills a tensor on device
+        n = swarm_cfg.n
+        envs = _make_envs(swarm_cfg, train_winds, cfg, episode=0)
+        arch = architecture(model, envs.obs_dim, cfg.aggregation, cfg.graph_layers)
+        learner = SACLearner.build(arch, cfg, device)
+        rb = ReplayBuffer(cfg.buffer_size, n, envs.k, arch["obs_dim"], arch["action_dim"], device)
+        t, row, saved_rows, wall_time_before = Counters(next_log=cfg.log_every), {}, None, 0.0
+        resume_path, replay_path = ckpt.resume_paths(out)
+        if resume_path.exists():
+            t, row, saved_rows, wall_time_before = _resume(
+                resume_path, replay_path, arch, learner, rb, rng, cfg
+            )
+            envs = _make_envs(swarm_cfg, train_winds, cfg, episode=t.episodes)
+            log(f"resumed {resume_path} at global step {t.global_step}")
+        batch_size = cfg.batch_size or 1024 // math.isqrt(n)
+        return cls(
+            cfg=cfg,
+            model=model,
+            swarm_cfg=swarm_cfg,
+            out=Path(out),
+            meta=meta or {},
+            log=log,
+            train_winds=train_winds,
+            eval_winds=eval_winds,
+            rng=rng,
+            agent_io=AgentIO(spec),
+            arch=arch,
+            learner=learner,
+            rb=rb,
+            batch_size=batch_size,
+            t=t,
+            row=row,
+            # the curve rows so far come from the resume state: the CSV may have been deleted
+            curve_writer=CurveWriter(curves, truncate_after=t.global_step, rows=saved_rows),
+            progress=Progress(cfg.total_timesteps, t.global_step, t.updates, n, batch_size, log),
+            t_start=time.perf_counter() - wall_time_before,
+            envs=envs,
+        )
+
+    @property
+    def device(self) -> torch.device:
+        return self.train_winds.device
+
+    def reset(self, new_envs: bool = False) -> tuple[Observation, Tensor]:
+        """Start an episode (in fresh environments: ``new_envs``); its observation and input."""
+        if new_envs:
+            self.envs = _make_envs(self.swarm_cfg, self.train_winds, self.cfg, self.t.episodes)
+        obs = self.envs.reset()
+        self.agent_io.reset(self.envs)
+        return obs, self.agent_io.inputs(obs)  # (E, n, F) network input
+
+    def act(self, obs: Observation, x: Tensor) -> Tensor:
+        """Actions (E, n, 2) in the unit box: uniform before learning starts, then pi's."""
+        E, n, step = self.cfg.num_envs, self.swarm_cfg.n, self.t.global_step
+        if step < self.cfg.learning_starts:
+            return torch.rand(E, n, 2, generator=self.rng, device=self.device) * 2 - 1
+        with torch.no_grad():
+            graph = make_graph(obs.neighbors, n, rel_pos=obs.rel_pos)
+            actions, _, _ = self.learner.actor.get_action(x, graph, self.rng)  # (E, n, 2)
+        check_finite_blaming("actions of the actor", actions, step, self.learner.nets)
+        return actions
+
+    def env_step(self, actions: Tensor) -> tuple[Observation, Tensor, Tensor, bool]:
+        """Step the environments: next observation and input, rewards (E, n), done."""
+        step = self.t.global_step
+        try:
+            next_obs, rewards, done, _ = self.envs.step(self.agent_io.compensation(actions))
+        except FloatingPointError as err:  # the simulator names its source; add the step
+            raise FloatingPointError(f"{err} (at global step {step})") from err
+        next_x = self.agent_io.inputs(next_obs)
+        check_finite("reward from the simulator", rewards, step)
+        check_finite("observation features from the simulator", next_x, step)
+        return next_obs, next_x, rewards, done
+
+    def store(self, obs, x, actions, rewards, next_obs, next_x) -> None:
+        """Add the step's E team graphs to the replay."""
         # no terminal states: the 60 s episode end is a time limit, so targets always bootstrap
-        rb.add(
+        self.rb.add(
             obs=x,
             neighbors=obs.neighbors,
             rel_sum=obs.rel_pos.sum(2),
@@ -489,65 +581,142 @@ def train(
             next_neighbors=next_obs.neighbors,
             next_rel_sum=next_obs.rel_pos.sum(2),
         )
-        obs, x = next_obs, next_x
-        c["global_step"] += E
 
-        # ALGO LOGIC: training.
-        if c["global_step"] >= cfg.learning_starts:
-            if cfg.normalize_obs and not c["fitted"]:
-                for module in nets.values():
-                    module.obs_norm.fit(rb.all_obs())
-                c["fitted"] = True
-            c["update_budget"] += E * cfg.update_ratio
-        while c["update_budget"] >= 1.0:
-            c["update_budget"] -= 1.0
-            c["updates"] += 1
-            data = rb.sample(batch_size, rng)
-            losses.update(learner.update(data, rng, c["updates"], c["global_step"]))
+    def fit_normalisation(self) -> None:
+        """Fit the input normalisation once, on the replay of the random seed steps."""
+        if self.cfg.normalize_obs and not self.t.fitted:
+            for module in self.learner.nets.values():
+                module.obs_norm.fit(self.rb.all_obs())
+            self.t.fitted = True
 
-        # PLUMBING: episode end, evaluation, logging, checkpoints
-        if done:
-            c["episodes"] += 1
-            row["charts/episode_return"] = episode_return.mean().item()  # per robot, summed
-            episode_return.zero_()
-            if eval_winds is not None and c["global_step"] - c["last_eval"] >= cfg.eval_every:
-                row["charts/eval_position_error"] = heldout.position_error(
-                    actor, model, swarm_cfg, eval_winds, cfg.eval_envs, cfg.seed + 1
-                )
-                c["last_eval"] = c["global_step"]
-        if c["global_step"] >= c["next_log"] or c["global_step"] >= cfg.total_timesteps:
-            c["next_log"] += cfg.log_every
-            row.update(loss_values(losses))
-            row.update(progress.rates(c["global_step"], c["updates"]))
-            curve_writer.write(c["global_step"], c["episodes"], row)
-            progress.line(c["global_step"], c["episodes"], row)
-            row = {key: value for key, value in row.items() if key.startswith("losses/")}
-        if done and c["global_step"] in cfg.snapshots and c["global_step"] < cfg.total_timesteps:
-            save(snapshot_path(out, c["global_step"]), complete=True)
-            log(f"kept snapshot {snapshot_path(out, c['global_step'])}")
-        if done and c["global_step"] < cfg.total_timesteps:
-            if c["global_step"] - c["last_save"] >= cfg.checkpoint_every:
-                c["last_save"] = c["global_step"]
-                row.update(loss_values(losses))
-                save(resume_path, complete=False, row=row)
-                log(f"saved {resume_path} at global step {c['global_step']}")
-            envs = make_envs(c["episodes"])
-            obs = envs.reset()
-            agent_io.reset(envs)
-            x = agent_io.inputs(obs)
+    def evaluate(self) -> None:
+        """The held-out evaluation, when eval_every transitions have passed since the last."""
+        cfg, t = self.cfg, self.t
+        if self.eval_winds is not None and t.global_step - t.last_eval >= cfg.eval_every:
+            self.row["charts/eval_position_error"] = heldout.position_error(
+                self.learner.actor,
+                self.model,
+                self.swarm_cfg,
+                self.eval_winds,
+                cfg.eval_envs,
+                cfg.seed + 1,
+            )
+            t.last_eval = t.global_step
 
-    digest = save(Path(out), complete=True)
-    for path in (resume_path, ckpt.sidecar_path(resume_path), replay_path):
-        path.unlink(missing_ok=True)
-    curve_writer.close()
-    wall_time = time.perf_counter() - t_start
-    log(
-        f"wrote {out} (sha256 {digest[:12]}) after {c['global_step']} transitions, "
-        f"{c['updates']} updates, {wall_time:.0f} s"
+    def write_row(self, losses: dict[str, Tensor]) -> None:
+        """A curve row and a progress line; the losses carry over to the next row."""
+        t = self.t
+        t.next_log += self.cfg.log_every
+        self.row.update(loss_values(losses))
+        self.row.update(self.progress.rates(t.global_step, t.updates))
+        self.curve_writer.write(t.global_step, t.episodes, self.row)
+        self.progress.line(t.global_step, t.episodes, self.row)
+        self.row = {key: value for key, value in self.row.items() if key.startswith("losses/")}
+
+    def keep_snapshot(self) -> None:
+        """A complete copy ``<out>.step<N>.pt`` at each of cfg.snapshots."""
+        if self.t.global_step in self.cfg.snapshots:
+            path = snapshot_path(self.out, self.t.global_step)
+            self.save(path, complete=True)
+            self.log(f"kept snapshot {path}")
+
+    def save_resume_state(self, losses: dict[str, Tensor]) -> None:
+        """The resumable save, when checkpoint_every transitions have passed since the last."""
+        t = self.t
+        if t.global_step - t.last_save >= self.cfg.checkpoint_every:
+            t.last_save = t.global_step
+            self.row.update(loss_values(losses))
+            resume_path, _ = ckpt.resume_paths(self.out)
+            self.save(resume_path, complete=False, row=self.row)
+            self.log(f"saved {resume_path} at global step {t.global_step}")
+
+    def save(self, path: Path, complete: bool, row: dict[str, float] | None = None) -> str:
+        """Write a checkpoint: complete (the networks) or the resume state (replay too)."""
+        cfg, learner = self.cfg, self.learner
+        wall_time = time.perf_counter() - self.t_start
+        state = ckpt.training_state(learner.nets, learner.optimizers)
+        state.update(
+            log_alpha=learner.log_alpha.detach().clone(),
+            rng=self.rng.get_state(),
+            torch_rng=torch.get_rng_state(),
+            config=asdict(cfg),
+            counters={**asdict(self.t), "row": row or {}},
+        )
+        if not complete:  # the resume state: replay and curve rows too, in one file
+            state.update(replay=self.rb.state_dict(), curves=list(self.curve_writer.rows))
+        meta_all = {
+            "model": self.model,
+            "run_name": run_name(self.model, cfg.seed),
+            "train": asdict(cfg),
+            "swarm": asdict(self.swarm_cfg),
+            "git_commit": ckpt.git_commit(),
+            "wall_time_s": round(wall_time, 3),
+            "updates": self.t.updates,
+            **self.meta,
+        }
+        return ckpt.save_checkpoint(
+            path,
+            arch=self.arch,
+            state=state,
+            global_step=self.t.global_step,
+            complete=complete,
+            meta=meta_all,
+        )
+
+    def finish(self) -> dict[str, Any]:
+        """The final checkpoint; the resume state removed; what :func:`train` returns."""
+        digest = self.save(self.out, complete=True)
+        resume_path, replay_path = ckpt.resume_paths(self.out)
+        for path in (resume_path, ckpt.sidecar_path(resume_path), replay_path):
+            path.unlink(missing_ok=True)
+        self.curve_writer.close()
+        wall_time = time.perf_counter() - self.t_start
+        t = self.t
+        self.log(
+            f"wrote {self.out} (sha256 {digest[:12]}) after {t.global_step} transitions, "
+            f"{t.updates} updates, {wall_time:.0f} s"
+        )
+        return {
+            "global_step": t.global_step,
+            "updates": t.updates,
+            "wall_time_s": wall_time,
+            "weights_sha256": digest,
+        }
+
+
+def _make_envs(swarm_cfg: SwarmConfig, winds: WindBank, cfg: SACConfig, episode: int) -> SwarmEnv:
+    # episode j runs environment ids [j E, (j + 1) E): fresh, seeded streams every
+    # episode, so a run resumed at an episode boundary needs no simulator state
+    E = cfg.num_envs
+    return SwarmEnv(swarm_cfg, winds, E, cfg.seed, first_env=episode * E)
+
+
+def _resume(
+    resume_path: Path,
+    replay_path: Path,
+    arch: dict[str, Any],
+    learner: SACLearner,
+    rb: ReplayBuffer,
+    rng: torch.Generator,
+    cfg: SACConfig,
+) -> tuple[Counters, dict[str, float], list | None, float]:
+    """Load a periodic save into the learner, replay and generators (in place).
+
+    Returns the counters, the curve row being filled, the curve rows so far and the wall
+    time before the save, s.
+    """
+    state, wall_time_before = ckpt.load_training_state(
+        resume_path, arch, learner.nets, learner.optimizers, asdict(cfg)
     )
-    return {
-        "global_step": c["global_step"],
-        "updates": c["updates"],
-        "wall_time_s": wall_time,
-        "weights_sha256": digest,
-    }
+    with torch.no_grad():
+        learner.log_alpha.copy_(state["log_alpha"])
+    rng.set_state(state["rng"])
+    torch.set_rng_state(state["torch_rng"])
+    if "replay" in state:  # one file holds the whole resume state
+        rb.load_state_dict(state["replay"])
+    else:  # a resume state saved before the replay moved into it
+        rb.load_state_dict(torch.load(replay_path, map_location=rng.device, weights_only=False))
+    counters = dict(state["counters"])
+    row = dict(counters.pop("row", {}))
+    t = replace(Counters(next_log=cfg.log_every), **counters)
+    return t, row, state.get("curves"), wall_time_before

@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 
 from windswarm.cli import command_help
-from windswarm.config import load_config, section
 from windswarm.wind.config import WindConfig
 
 
@@ -21,20 +20,41 @@ def _logging() -> None:
 def generate_wind(argv: list[str]) -> int:
     """Simulate one field and write it as netCDF."""
     parser = argparse.ArgumentParser(**command_help("generate-wind"))
-    parser.add_argument("--config", required=True, help="profile YAML (config/*.yaml)")
-    parser.add_argument("--id", type=int, required=True, help="field id, 0 .. n_fields - 1")
+    parser.add_argument("--config", help="profile YAML (config/*.yaml)")
+    parser.add_argument("--id", type=int, help="field id, 0 .. n_fields - 1")
+    parser.add_argument("--like", type=Path, metavar="FILE",
+                        help="regenerate FILE's field from the parameters recorded in it "
+                             "(instead of --config and --id)")  # fmt: skip
     parser.add_argument("--out", type=Path, required=True, help="output wind_XXX.nc")
     args = parser.parse_args(argv)
     _logging()
-    cfg = section(load_config(args.config), "wind", WindConfig)
-    if not 0 <= args.id < cfg.n_fields:
-        parser.error(f"--id {args.id} outside 0 .. {cfg.n_fields - 1} (wind.n_fields)")
+    if args.like is not None:
+        if args.config or args.id is not None:
+            parser.error("--like takes the profile and id from the file: no --config, --id")
+        from windswarm.wind.dataset import WindFileError
+        from windswarm.wind.generate import config_of_file
+
+        try:
+            cfg, field_id = config_of_file(args.like)
+        except WindFileError as exc:
+            print(f"generate-wind: {exc}", file=sys.stderr)
+            return 1
+    else:
+        if not args.config or args.id is None:
+            parser.error("give --config and --id (or --like FILE)")
+        from windswarm.config import load_config, section
+
+        cfg, field_id = section(load_config(args.config), "wind", WindConfig), args.id
+        if not 0 <= field_id < cfg.n_fields:
+            parser.error(f"--id {field_id} outside 0 .. {cfg.n_fields - 1} (wind.n_fields)")
 
     from windswarm.integrity import write_local_record
     from windswarm.wind.dataset import write_field
+    from windswarm.wind.fetch import terminate_as_exit
     from windswarm.wind.generate import extra_fftw_flags, simulate_field
 
-    result = simulate_field(cfg, args.id)
+    terminate_as_exit()  # SIGTERM: the fluidsim folder and the temporary file are removed
+    result = simulate_field(cfg, field_id)
     write_field(result, cfg, args.out)
     # the local record: if these bytes are not the canonical ones (other hardware), later
     # stages still check the file against what was written here
@@ -114,6 +134,11 @@ def verify(argv: list[str]) -> int:
         "--shallow", action="store_true", help="do not open canonical files (sha256 only)"
     )
     parser.add_argument(
+        "--present",
+        action="store_true",
+        help="only the files that are there (a subset fetched with --ids or --split)",
+    )
+    parser.add_argument(
         "--checkpoints",
         type=Path,
         metavar="DIR",
@@ -142,7 +167,7 @@ def _verify_wind(data_dir: Path, args) -> int:
             print(exc, file=sys.stderr)
             print(f"verify: {data_dir}: cannot select split {args.split}", file=sys.stderr)
             return 1
-    report = verify_wind(data_dir, ids=ids, deep=not args.shallow)
+    report = verify_wind(data_dir, ids=ids, deep=not args.shallow, present=args.present)
     _print_report(report, "verify")
     levels = ", ".join(
         f"{report.count(level)} {level}"

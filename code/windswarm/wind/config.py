@@ -69,8 +69,6 @@ class WindConfig:
     yet; empty: none)."""
 
     def __post_init__(self) -> None:
-        from windswarm.config import ConfigError
-
         checks = [
             (self.n_test < self.n_fields, f"wind.n_test: {self.n_test} must be below n_fields"),
             (self.store_grid <= self.sim_grid,
@@ -88,6 +86,8 @@ class WindConfig:
         ]  # fmt: skip
         for ok, message in checks:
             if not ok:
+                from windswarm.config import ConfigError  # jsonschema, yaml: only on failure
+
                 raise ConfigError(message)
 
     def field_seed(self, field_id: int) -> int:

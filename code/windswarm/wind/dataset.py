@@ -21,7 +21,8 @@ reproducibility levels) is :mod:`.verify`.
    open_field
    content_hash
    write_index
-   verify_directory
+   read_index
+   units_problem
 """
 
 from __future__ import annotations
@@ -134,9 +135,19 @@ def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
 
 
 def write_field(result: FieldResult, cfg: WindConfig, path: str | Path) -> Path:
-    """Write a field atomically (temporary file in the same folder, then rename)."""
+    """Write a field atomically (temporary file in the same folder, then rename).
+
+    Temporary files of this path left by a killed writer (``.NAME.tmpPID`` of a process
+    that is gone) are removed first.
+    """
+    from windswarm.wind.generate import pid_alive
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    for stale in path.parent.glob(f".{path.name}.tmp*"):
+        pid = stale.name.rsplit(".tmp", 1)[1]
+        if pid.isdigit() and not pid_alive(int(pid)):
+            stale.unlink(missing_ok=True)
     ds = to_dataset(result, cfg)
     n = cfg.store_grid
     encoding = {
@@ -152,6 +163,35 @@ def write_field(result: FieldResult, cfg: WindConfig, path: str | Path) -> Path:
 
 class WindFileError(ValueError):
     """A wind file that is missing, unreadable or not what the index says."""
+
+
+class WindUnitsError(WindFileError):
+    """A variable whose ``units`` attribute is not the dataset's (m s-1 for u, v; Pa for p)."""
+
+
+UNITS = {"u": "m s-1", "v": "m s-1", "p": "Pa"}
+"""The dataset's units of the sampled variables (CF/UDUNITS spelling)."""
+_SPELLINGS = {
+    "m s-1": {"m s-1", "m/s", "m s^-1", "m s**-1", "m.s-1", "m*s-1", "m*s^-1", "ms-1",
+              "meter/second", "metre/second", "meters/second", "metres/second",
+              "meter second-1", "metre second-1", "meters per second", "metres per second"},
+    "Pa": {"pa", "pascal", "pascals", "n m-2", "n/m2", "n/m^2", "n m^-2", "kg m-1 s-2"},
+}  # fmt: skip
+"""Accepted spellings (lower case, single spaces) of each unit: UDUNITS' equivalents."""
+
+
+def units_problem(name: str, units: object) -> str | None:
+    """What is wrong with the ``units`` of variable ``name`` (u, v or p), or None."""
+    expected = UNITS[name]
+    if units is None:
+        return f"variable {name} has no units attribute (the dataset's are {expected})"
+    spelling = " ".join(str(units).strip().lower().split())
+    if spelling in _SPELLINGS[expected] or spelling == expected.lower():
+        return None
+    return (
+        f"variable {name} has units {str(units)!r}, not {expected} (the dataset's units; "
+        "convert the values, never relabel them)"
+    )
 
 
 def resolve(path_or_id: str | Path | int, data_dir: str | Path | None = None) -> Path:
@@ -180,6 +220,9 @@ def open_field(path_or_id: str | Path | int, data_dir: str | Path | None = None)
     ------
     WindFileError
         Naming the file when it is missing, unreadable or lacks a variable.
+    WindUnitsError
+        Naming the file, the variable and its unit when ``u``, ``v`` or ``p`` is not in
+        the dataset's units (m s-1, Pa; equivalent spellings such as ``m/s`` accepted).
     """
     path = resolve(path_or_id, data_dir)
     if not path.is_file():
@@ -192,6 +235,12 @@ def open_field(path_or_id: str | Path | int, data_dir: str | Path | None = None)
     if missing:
         ds.close()
         raise WindFileError(f"{path}: wrong variables: missing {', '.join(missing)}")
+    # a file in other units (cm s-1, hPa) would be sampled as m s-1 and Pa without a word
+    for name in UNITS:
+        problem = units_problem(name, ds[name].attrs.get("units"))
+        if problem:
+            ds.close()
+            raise WindUnitsError(f"{path}: {problem}")
     return ds
 
 
@@ -282,6 +331,22 @@ def _check_row(row: dict[str, str | None]) -> str | None:
     return None
 
 
+def _no_index(data_dir: Path) -> str:
+    """Why ``data_dir`` has no index, with advice that loses nothing."""
+    if not data_dir.exists():
+        return f"{data_dir}: no such folder (give the wind folder that holds {INDEX_NAME})"
+    if not data_dir.is_dir():
+        return (
+            f"{data_dir}: a file, not a wind folder (give the folder that holds it and "
+            f"{INDEX_NAME})"
+        )
+    return (
+        f"{data_dir / INDEX_NAME}: index not found: `windswarm fetch --dest {data_dir}` brings "
+        "the release's index with its files; for fields you generated yourself, "
+        "`windswarm index-wind` writes one"
+    )
+
+
 def read_index(data_dir: str | Path) -> list[dict[str, str]]:
     """Rows of ``index.csv`` as dicts of strings, each row checked.
 
@@ -291,9 +356,10 @@ def read_index(data_dir: str | Path) -> list[dict[str, str]]:
         Naming the file and line of a missing column, a malformed row (wrong number of
         values, a non-numeric id, an unknown split, a bad hash) or a repeated id.
     """
-    path = Path(data_dir) / INDEX_NAME
+    data_dir = Path(data_dir)
+    path = data_dir / INDEX_NAME
     if not path.is_file():
-        raise WindFileError(f"{path}: index not found (run `windswarm index-wind`)")
+        raise WindFileError(_no_index(data_dir))
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
         missing = set(INDEX_COLUMNS) - set(reader.fieldnames or ())
@@ -319,14 +385,55 @@ def split_ids(data_dir: str | Path, split: str) -> list[int]:
     return ids
 
 
-def verify_directory(
-    data_dir: str | Path, ids: list[int] | None = None, deep: bool = True
-) -> list[str]:
-    """Problems of the files of ``data_dir``, one message each naming the file; [] when all pass.
+def check_against_index(paths: list[str | Path]) -> list[dict[str, object]]:
+    """Check wind files about to be used against the index of their folder.
 
-    Shorthand for :func:`windswarm.wind.verify.verify_wind` (which also gives each
-    field's level: bit-identical, equivalent, different or fault).
+    A file in a folder with ``index.csv`` must be the file recorded there: its size and
+    sha256 those of its index row, or of its local record when it was regenerated here
+    (:func:`windswarm.integrity.write_local_record`). Files in a folder without an index
+    (a single file handed to a plot) are not checked.
+
+    Parameters
+    ----------
+    paths : list of str or Path
+        ``wind_XXX.nc`` files.
+
+    Returns
+    -------
+    list of dict
+        Per checked file: ``file``, ``bytes``, ``sha256`` and ``against`` (``index.csv`` or
+        ``local record``), for the caller's record of what it used.
+
+    Raises
+    ------
+    WindFileError
+        Naming the file, its size and sha256 and what the index says, when it is not the
+        recorded file (another file copied in, altered or truncated bytes, another unit).
     """
-    from windswarm.wind.verify import verify_wind
+    from windswarm.integrity import read_local_record
 
-    return verify_wind(data_dir, ids=ids, deep=deep).all_problems()
+    used, indexes = [], {}
+    for path in map(Path, paths):
+        folder = path.parent
+        if not (folder / INDEX_NAME).is_file():
+            continue
+        if folder not in indexes:
+            indexes[folder] = {field_path(int(r["id"]), ".").name: r for r in read_index(folder)}
+        row = indexes[folder].get(path.name)
+        if row is None:
+            raise WindFileError(f"{path}: no row in {folder / INDEX_NAME}")
+        size, digest = path.stat().st_size, file_sha256(path)
+        record = read_local_record(path)
+        if size == int(row["bytes"]) and digest == row["sha256"]:
+            against = INDEX_NAME
+        elif record is not None and digest == record["sha256"]:
+            against = "local record"
+        else:
+            raise WindFileError(
+                f"{path}: not the file {folder / INDEX_NAME} records ({size} bytes, sha256 "
+                f"{digest[:12]}...; the index says {row['bytes']} bytes, {row['sha256'][:12]}..."
+                f"{' and no local record matches' if record else ''}): "
+                f"`windswarm verify {folder} --ids {int(row['id'])}` names the cause"
+            )
+        used.append({"file": str(path), "bytes": size, "sha256": digest, "against": against})
+    return used

@@ -1,21 +1,28 @@
-"""Fetching the canonical wind files instead of regenerating them (:mod:`windswarm.wind.fetch`)
-============================================================================================
+"""Fetching a wind release instead of regenerating it (:mod:`windswarm.wind.fetch`)
+=================================================================================
 
-A release of the wind dataset is a folder of files served over HTTP(S) (``wind_000.nc``
-... plus ``index.csv``, ``SHA256SUMS`` and the data card) and the same files in one tar
-archive built by :func:`pack`. :func:`fetch` downloads the wind files one by one with
-pooch (the checksummed downloader of scipy's and xarray's tutorial data) and checks each
-against the *committed* manifest ``wind_data/SHA256SUMS`` (never against one that comes
-with the download):
+A release of the wind dataset is a folder served over HTTP(S): ``wind_000.nc`` ...,
+``index.csv``, ``fingerprints.nc4`` and ``SHA256SUMS`` (and the same files in one tar
+archive built by :func:`pack`). :func:`fetch` makes any folder a self-contained copy:
 
-- a file whose sha256 differs is refused, named, and not kept (the files already
-  fetched stay);
-- an interrupted transfer is kept as ``.wind_XXX.nc.tmp.part`` beside the destination
-  and resumed with an HTTP ``Range`` request on the next try or the next run;
-- a file already there with the right sha256 is not downloaded again.
+1. the manifest: the committed ``SHA256SUMS`` of ``dest`` (a clone), a trusted copy given
+   as ``manifest``, or else the server's, accepted only when its sha256 is
+   :data:`~windswarm.wind.release.RELEASE_SUMS_SHA256` (the registry's root hash);
+2. the records it pins, ``index.csv`` and ``fingerprints.nc4``, each checked;
+3. the wind files asked for (all, ``ids`` or one ``split`` of the index), each checked
+   against the manifest before it takes its final name.
 
-The canonical release is not published yet (:data:`CANONICAL_URL` is ``None``): pass
-``--url`` (or set ``wind.url`` in the profile) to fetch from a mirror of your own.
+So ``verify DEST`` (or ``verify DEST --present`` for a subset) and
+``open_dataset(DEST, split=...)`` work there. Every download streams into a part file
+``.NAME.tmp.part`` beside its final name (git-ignored); an interrupted transfer is resumed
+from it with an HTTP ``Range`` request, on the next attempt or the next run. A download
+whose sha256 differs is refused, named and not kept, and an HTML page served with status
+200 in place of a file (a login or error page) is named as such. A file already there
+with the right sha256 is not downloaded again.
+
+The canonical release is not published yet
+(:data:`~windswarm.wind.release.CANONICAL_URL` is ``None``): pass ``--url`` (or set
+``wind.url`` in the profile) to fetch from a mirror.
 
 .. autosummary::
 
@@ -26,23 +33,26 @@ The canonical release is not published yet (:data:`CANONICAL_URL` is ``None``): 
 
 from __future__ import annotations
 
+import json
 import logging
 import os
+import signal
 import sys
 import tarfile
 import time
 from pathlib import Path
 
 from windswarm.integrity import SUMS_NAME, atomic_write_text, file_sha256, read_sums
+from windswarm.wind.release import CANONICAL_URL, RELEASE_SUMS_SHA256
 
 log = logging.getLogger(__name__)
 
-CANONICAL_URL: str | None = None
-"""Base URL of the published canonical release; ``None``: not published yet."""
 PART_SUFFIX = ".tmp.part"  # git-ignored by ``*.tmp*``
 CHUNK = 1 << 16  # bytes per read: a broken transfer loses at most this much of its part
+RECORDS = ("index.csv", "fingerprints.nc4")  # pinned by SHA256SUMS, fetched with the files
 RELEASE_EXTRAS = ("index.csv", SUMS_NAME, "README.md")  # packed beside the wind files
 OPTIONAL_EXTRAS = ("statistics.csv",)  # packed when present (windswarm wind-stats)
+HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"  # first bytes of a netCDF-4 file
 
 
 class FetchError(RuntimeError):
@@ -54,66 +64,163 @@ def part_path(dest: Path) -> Path:
     return dest.with_name(f".{dest.name}{PART_SUFFIX}")
 
 
-class ResumingDownloader:
-    """A pooch downloader that resumes an interrupted transfer with an HTTP Range request.
-
-    pooch hands it a temporary ``output_file`` that it checks against the known hash and
-    deletes on failure. The bytes are streamed into the persistent part file
-    :func:`part_path` of ``dest`` instead, and moved to ``output_file`` only once the
-    transfer is complete, so an interrupted transfer survives for the next attempt.
+class Transfer:
+    """One file's download into its part file, resumed with HTTP Range requests.
 
     Parameters
     ----------
-    dest : Path
-        The final file (whose part file is resumed).
+    source : str
+        URL of the file.
+    target : Path
+        Its final name; the bytes go to :func:`part_path` of it until they are checked.
     timeout : float
         Seconds without data before the connection counts as broken.
     """
 
-    def __init__(self, dest: Path, timeout: float = 60.0) -> None:
-        self.dest, self.timeout = Path(dest), timeout
+    def __init__(self, source: str, target: Path, timeout: float = 60.0) -> None:
+        self.source, self.target, self.timeout = source, Path(target), timeout
+        self.part = part_path(self.target)
         self.resumed_from = 0  # bytes already there when the last attempt started
         self.transferred = 0  # bytes received over all attempts
+        self.content_type = ""
 
-    def __call__(self, url: str, output_file, pooch=None, check_only: bool = False) -> bool:
+    def attempt(self) -> None:
+        """One request: append to the part file (or start it over if Range is ignored)."""
         import requests
 
-        if check_only:  # pooch asks whether the URL exists
-            return requests.head(url, timeout=self.timeout, allow_redirects=True).ok
-        part = part_path(self.dest)
-        have = part.stat().st_size if part.is_file() else 0
+        have = self.part.stat().st_size if self.part.is_file() else 0
         headers = {"Range": f"bytes={have}-"} if have else {}
-        with requests.get(url, headers=headers, stream=True, timeout=self.timeout) as response:
+        with requests.get(
+            self.source, headers=headers, stream=True, timeout=self.timeout
+        ) as response:
+            self.content_type = response.headers.get("Content-Type", "")
             if have and response.status_code == 416:  # the part is already complete
-                response.close()
-            else:
-                response.raise_for_status()
-                if have and response.status_code != 206:  # server ignored Range: start over
-                    have = 0
-                self.resumed_from = have
-                with open(part, "ab" if have else "wb") as f:
-                    for block in response.iter_content(CHUNK):
-                        f.write(block)
-                        self.transferred += len(block)
-                    f.flush()
-                    os.fsync(f.fileno())
-        os.replace(part, output_file)
-        return True
+                return
+            response.raise_for_status()
+            if have and response.status_code != 206:  # server ignored Range: start over
+                have = 0
+            self.resumed_from = have
+            with open(self.part, "ab" if have else "wb") as f:
+                for block in response.iter_content(CHUNK):
+                    f.write(block)
+                    self.transferred += len(block)
+                f.flush()
+                os.fsync(f.fileno())
+
+    def run(self, retries: int) -> None:
+        """:meth:`attempt`, resumed up to ``retries`` more times after a broken transfer."""
+        import requests
+
+        for attempt in range(retries + 1):
+            try:
+                self.attempt()
+                return
+            except requests.HTTPError as exc:
+                raise FetchError(f"{self.target}: {self.source} answered {exc}") from exc
+            except requests.RequestException as exc:
+                have = self.part.stat().st_size if self.part.is_file() else 0
+                if attempt == retries:
+                    raise FetchError(
+                        f"{self.target}: transfer from {self.source} broken after "
+                        f"{retries + 1} attempt(s) ({exc.__class__.__name__}); {have} bytes "
+                        f"kept in {self.part}, run fetch again to resume"
+                    ) from exc
+                log.warning(
+                    "%s: transfer broken at %d bytes (%s); resuming (attempt %d of %d)",
+                    self.target.name, have, exc.__class__.__name__, attempt + 2, retries + 1,
+                )  # fmt: skip
+
+    def accept(self, digest: str) -> None:
+        """Give the part its final name if its sha256 is ``digest``; else delete it and say why."""
+        got = file_sha256(self.part)
+        if got == digest:
+            os.replace(self.part, self.target)
+            return
+        size = self.part.stat().st_size
+        with open(self.part, "rb") as f:
+            head = f.read(512)
+        self.part.unlink()
+        looks_html = b"<html" in head.lower() or head.lstrip()[:2] in (b"<!", b"<h", b"<H")
+        if "html" in self.content_type.lower() or looks_html:
+            why = (
+                f"{self.source} answered with {size} bytes of HTML (Content-Type "
+                f"{self.content_type or 'not given'}), not the file: a login, error or index "
+                "page? check that the URL is a release folder"
+            )
+        elif self.target.suffix in (".nc", ".nc4") and not head.startswith(HDF5_MAGIC):
+            why = f"the {size} bytes from {self.source} are not a netCDF-4 (HDF5) file"
+        else:
+            why = (
+                f"sha256 of the {size} bytes downloaded from {self.source} differs from "
+                f"{digest[:16]}... in the manifest (corrupted at the source or in transit)"
+            )
+        raise FetchError(f"{self.target}: refused, {why}; nothing was kept")
+
+
+def download(source: str, target: Path, digest: str, retries: int, timeout: float) -> Transfer:
+    """``source`` to ``target`` unless it is already there with sha256 ``digest``."""
+    transfer = Transfer(source, target, timeout)
+    if target.is_file() and file_sha256(target) == digest:
+        return transfer
+    transfer.run(retries)
+    transfer.accept(digest)
+    return transfer
 
 
 def manifest_entries(manifest: Path, ids: list[int] | None = None) -> dict[str, str]:
     """``wind_XXX.nc`` name -> sha256 of the committed ``manifest`` (only ``ids`` if given)."""
     if not manifest.is_file():
         raise FetchError(f"{manifest}: checksum manifest not found (the committed SHA256SUMS)")
-    sums = {name: digest for name, digest in read_sums(manifest).items()
-            if name.startswith("wind_") and name.endswith(".nc")}  # fmt: skip
+    return _wind_entries(read_sums(manifest), manifest, ids)
+
+
+def _wind_entries(sums: dict[str, str], where: Path, ids: list[int] | None) -> dict[str, str]:
+    wind = {n: d for n, d in sums.items() if n.startswith("wind_") and n.endswith(".nc")}
     if ids is None:
-        return dict(sorted(sums.items()))
+        return dict(sorted(wind.items()))
     wanted = {f"wind_{i:03d}.nc": i for i in ids}
-    unknown = sorted(i for name, i in wanted.items() if name not in sums)
+    unknown = sorted(i for name, i in wanted.items() if name not in wind)
     if unknown:
-        raise FetchError(f"{manifest}: no field with id(s) {unknown} in the manifest")
-    return {name: sums[name] for name in sorted(wanted)}
+        raise FetchError(f"{where}: no field with id(s) {unknown} in the manifest")
+    return {name: wind[name] for name in sorted(wanted)}
+
+
+def _base_url(url: str | None) -> str:
+    base = url or CANONICAL_URL
+    if not base:
+        raise FetchError(
+            "the canonical wind release is not published yet: pass --url (or set wind.url) "
+            "to a folder that serves wind_XXX.nc files"
+        )
+    return base.rstrip("/")
+
+
+def _trusted_sums(base, dest: Path, manifest, sums_sha256, retries, timeout) -> dict[str, str]:
+    """Step 1: the manifest everything is checked against, written into ``dest``."""
+    target = dest / SUMS_NAME
+    if manifest is not None:  # a trusted copy (the committed one of a clone)
+        manifest = Path(manifest)
+        if not manifest.is_file():
+            raise FetchError(f"{manifest}: checksum manifest not found")
+        if not target.is_file() or file_sha256(target) != file_sha256(manifest):
+            atomic_write_text(target, manifest.read_text())
+    elif not target.is_file():  # a mirror's manifest, trusted through the pinned root hash
+        root = sums_sha256 or RELEASE_SUMS_SHA256
+        download(f"{base}/{SUMS_NAME}", target, root, retries, timeout)
+    return read_sums(target)
+
+
+def _select(dest: Path, sums: dict[str, str], ids, split) -> dict[str, str]:
+    """Step 3: the wind files asked for: all, ``ids``, or one ``split`` of the index."""
+    if split is not None:
+        from windswarm.wind.dataset import WindFileError, split_ids
+
+        try:
+            in_split = split_ids(dest, split)
+        except WindFileError as exc:
+            raise FetchError(str(exc)) from exc
+        ids = [i for i in in_split if ids is None or i in ids]
+    return _wind_entries(sums, dest / SUMS_NAME, ids)
 
 
 def fetch(
@@ -123,96 +230,67 @@ def fetch(
     manifest: str | Path | None = None,
     retries: int = 3,
     timeout: float = 60.0,
+    split: str | None = None,
+    sums_sha256: str | None = None,
 ) -> list[Path]:
-    """Download wind files from a release at ``url`` and check them against ``manifest``.
+    """Download a release's manifests and wind files from ``url`` into ``dest``, checked.
 
     Parameters
     ----------
     url : str or None
         Base URL of the release folder (``{url}/wind_003.nc``); ``None`` uses
-        :data:`CANONICAL_URL`, which is not published yet.
+        :data:`~windswarm.wind.release.CANONICAL_URL`, which is not published yet.
     dest : str or Path
-        Where the files go (default ``wind_data``).
+        Where the files go (default ``wind_data``); any folder, created if needed.
     ids : list of int, optional
         Field ids to fetch (default: every file of the manifest).
     manifest : str or Path, optional
-        The committed checksum manifest (default ``dest/SHA256SUMS``).
+        A trusted checksum manifest (default ``dest/SHA256SUMS`` when there, else the
+        server's, checked against ``sums_sha256``); copied into ``dest``.
     retries : int
         Further attempts per file after an interrupted transfer, each resuming it.
     timeout : float
         Seconds without data before a connection counts as broken.
+    split : {"train", "test"}, optional
+        Only the fields of this split of the release's index (with ``ids``: both).
+    sums_sha256 : str, optional
+        sha256 the server's ``SHA256SUMS`` must have (default: the release's,
+        :data:`~windswarm.wind.release.RELEASE_SUMS_SHA256`).
 
     Returns
     -------
     list of Path
-        The verified files, in id order.
+        The verified wind files, in id order.
 
     Raises
     ------
     FetchError
-        Naming the file: a sha256 that differs from the manifest (the download is
-        deleted), a transfer still broken after ``retries`` resumptions (the partial
-        file is kept for the next run), or an HTTP error.
+        Naming the file: a sha256 that differs from the manifest or an HTML page in place
+        of a file (the download is deleted), a transfer still broken after ``retries``
+        resumptions (the part file is kept for the next run), or an HTTP error.
     """
-    import pooch
-    import requests
-
-    base = url or CANONICAL_URL
-    if not base:
-        raise FetchError(
-            "the canonical wind release is not published yet: pass --url (or set wind.url) "
-            "to a folder that serves wind_XXX.nc files"
-        )
-    dest = Path(dest)
-    entries = manifest_entries(Path(manifest) if manifest else dest / SUMS_NAME, ids)
+    base, dest = _base_url(url), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
-    pooch.get_logger().setLevel(logging.WARNING)  # our own lines say what was fetched
+    sums = _trusted_sums(base, dest, manifest, sums_sha256, retries, timeout)
+    for name in RECORDS:  # step 2: the index and fingerprints the manifest pins
+        if name in sums:
+            download(f"{base}/{name}", dest / name, sums[name], retries, timeout)
+    entries = _select(dest, sums, ids, split)
     done, started, fetched_bytes = [], time.perf_counter(), 0
-    for number, (name, digest) in enumerate(entries.items(), 1):
-        target = dest / name
-        source = f"{base.rstrip('/')}/{name}"
-        downloader = ResumingDownloader(target, timeout=timeout)
-        file_start = time.perf_counter()
-        had = target.is_file()
-        for attempt in range(retries + 1):
-            try:
-                pooch.retrieve(source, known_hash=f"sha256:{digest}", fname=name, path=dest,
-                               downloader=downloader, progressbar=False)  # fmt: skip
-                break
-            except ValueError as exc:  # pooch: the downloaded file's hash differs
-                part_path(target).unlink(missing_ok=True)
-                raise FetchError(
-                    f"{target}: refused, sha256 of the download from {source} differs from "
-                    f"{digest[:16]}... in the manifest (corrupted at the source or in transit;"
-                    " nothing was kept)"
-                ) from exc
-            except requests.HTTPError as exc:
-                raise FetchError(f"{target}: {source} answered {exc}") from exc
-            except requests.RequestException as exc:
-                part = part_path(target)
-                have = part.stat().st_size if part.is_file() else 0
-                if attempt == retries:
-                    raise FetchError(
-                        f"{target}: transfer from {source} broken after {retries + 1} "
-                        f"attempt(s) ({exc.__class__.__name__}); {have} bytes kept in {part}, "
-                        "run fetch again to resume"
-                    ) from exc
-                log.warning(
-                    "%s: transfer broken at %d bytes (%s); resuming (attempt %d of %d)",
-                    name, have, exc.__class__.__name__, attempt + 2, retries + 1,
-                )  # fmt: skip
-        size = target.stat().st_size
-        seconds = time.perf_counter() - file_start
-        fetched_bytes += downloader.transferred
+    for number, (name, digest) in enumerate(entries.items(), 1):  # step 3: the files
+        file_start, had = time.perf_counter(), (dest / name).is_file()
+        transfer = download(f"{base}/{name}", dest / name, digest, retries, timeout)
+        fetched_bytes += transfer.transferred
         elapsed = time.perf_counter() - started
-        eta = elapsed / number * (len(entries) - number)
-        how = "already there" if had and not downloader.transferred else "fetched"
-        if downloader.resumed_from:
-            how += f", resumed at byte {downloader.resumed_from}"
+        how = "already there" if had and not transfer.transferred else "fetched"
+        if transfer.resumed_from:
+            how += f", resumed at byte {transfer.resumed_from}"
         rate = f", {fetched_bytes / 1e6 / max(elapsed, 1e-9):.1f} MB/s" if fetched_bytes else ""
-        log.info("%s: %.1f MB %s and verified in %.2f s (%d/%d files%s, ETA %.0f s)",
-                 name, size / 1e6, how, seconds, number, len(entries), rate, eta)  # fmt: skip
-        done.append(target)
+        eta = elapsed / number * (len(entries) - number)
+        log.info("%s: %.1f MB %s and verified in %.2f s (%d/%d files%s, ETA %.0f s)", name,
+                 (dest / name).stat().st_size / 1e6, how, time.perf_counter() - file_start,
+                 number, len(entries), rate, eta)  # fmt: skip
+        done.append(dest / name)
     return done
 
 
@@ -237,7 +315,8 @@ def pack(data_dir: str | Path, out_dir: str | Path, name: str | None = None) -> 
     Returns
     -------
     archive, manifest : Path
-        The tar file and its ``sha256sum``-format manifest.
+        The tar file and its ``sha256sum``-format manifest; ``out_dir/.zenodo.json`` holds
+        the upload's metadata (:func:`windswarm.wind.release.upload_metadata`).
 
     Raises
     ------
@@ -245,7 +324,7 @@ def pack(data_dir: str | Path, out_dir: str | Path, name: str | None = None) -> 
         Naming a listed file that is missing or whose sha256 differs from the manifest,
         or a missing ``index.csv`` / data card.
     """
-    from windswarm.wind.release import DATASET_VERSION
+    from windswarm.wind.release import DATASET_VERSION, upload_metadata
 
     data_dir, out_dir = Path(data_dir), Path(out_dir)
     name = name or f"windswarm-wind-v{DATASET_VERSION}"
@@ -286,7 +365,21 @@ def pack(data_dir: str | Path, out_dir: str | Path, name: str | None = None) -> 
         tmp.unlink(missing_ok=True)
     manifest = archive.with_name(f"{archive.name}.sha256")
     atomic_write_text(manifest, f"{file_sha256(archive)}  {archive.name}\n")
+    # the repository upload's metadata (title, creators, licence, version), beside it
+    atomic_write_text(out_dir / ".zenodo.json", json.dumps(upload_metadata(), indent=1) + "\n")
     return archive, manifest
+
+
+def terminate_as_exit() -> None:
+    """Turn SIGTERM into SystemExit(143), so that ``finally`` clauses remove temporary files.
+
+    A part file is kept on purpose (git-ignored, resumed by the next run).
+    """
+
+    def _exit(signum, frame):
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, _exit)
 
 
 def _logging() -> None:
@@ -301,10 +394,14 @@ def fetch_command(argv: list[str]) -> int:
 
     parser = argparse.ArgumentParser(**command_help("fetch"))
     parser.add_argument("--ids", type=int, nargs="+", help="field ids (default: all listed)")
+    parser.add_argument("--split", choices=["train", "test"], help="only this split")
+    parser.add_argument("--sums-sha256", help="sha256 the server's SHA256SUMS must have "
+                        "(default: the release's)")  # fmt: skip
     parser.add_argument("--url", help="base URL of the release folder (default: wind.url)")
     parser.add_argument("--dest", type=Path, help="destination folder (default: wind_dir)")
     parser.add_argument("--manifest", type=Path,
-                        help="committed checksum manifest (default: DEST/SHA256SUMS)")  # fmt: skip
+                        help="trusted checksum manifest (default: DEST/SHA256SUMS, else "
+                             "the server's, checked against the release's sha256)")  # fmt: skip
     parser.add_argument("--config", help="profile YAML whose wind.url and wind_dir are used")
     parser.add_argument("--retries", type=int, default=3,
                         help="resumptions of a broken transfer per file (default 3)")  # fmt: skip
@@ -320,9 +417,11 @@ def fetch_command(argv: list[str]) -> int:
         url = url or config["wind"].get("url") or None
         dest = dest or Path(config["wind_dir"])
     dest = dest or Path("wind_data")
+    terminate_as_exit()
     try:
         files = fetch(url, dest, ids=args.ids, manifest=args.manifest, retries=args.retries,
-                      timeout=args.timeout)  # fmt: skip
+                      timeout=args.timeout, split=args.split,
+                      sums_sha256=args.sums_sha256)  # fmt: skip
     except FetchError as exc:
         print(f"fetch: {exc}", file=sys.stderr)
         return 1

@@ -18,9 +18,14 @@ Navier-Stokes in vorticity form, RK4, fixed time step so frames land exactly eve
 
 Raw fluidsim output goes to a temporary folder that is removed afterwards.
 
+A file records every parameter of its field (``param_*``, the effective ones after a
+rescaling, and ``similarity_scale``): :func:`config_of_file` recovers the profile's wind
+section from them, so ``windswarm generate-wind --like wind_006.nc`` regenerates the field.
+
 .. autosummary::
 
    simulate_field
+   config_of_file
    FieldResult
 """
 
@@ -164,9 +169,43 @@ def _deterministic_fftw():
         pyfftw.FFTW = original
 
 
+WORKDIR_PREFIX = "windswarm-fluidsim-"
+"""Prefix of a run's temporary fluidsim folder, followed by the pid of its process."""
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (on this machine)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def remove_stale_workdirs(root: str | None = None) -> list[str]:
+    """Remove the fluidsim folders of runs whose process is gone (killed, SIGKILL, power cut).
+
+    A SIGTERM removes its own folder (``windswarm generate-wind`` turns it into SystemExit);
+    this cleans what a harder kill leaves. Returns the removed paths.
+    """
+    root = root or tempfile.gettempdir()
+    removed = []
+    for entry in os.scandir(root):
+        rest = entry.name[len(WORKDIR_PREFIX) :]
+        pid = rest.split("-", 1)[0]
+        if entry.name.startswith(WORKDIR_PREFIX) and pid.isdigit() and entry.is_dir():
+            if not pid_alive(int(pid)):
+                shutil.rmtree(entry.path, ignore_errors=True)
+                removed.append(entry.path)
+    return removed
+
+
 def _run(cfg: WindConfig, seed: int, scale: float) -> dict[str, np.ndarray]:
     """One fluidsim run; returns the stored-grid frames of the window and the run's max speed."""
-    workdir = tempfile.mkdtemp(prefix="windswarm-fluidsim-")
+    remove_stale_workdirs()
+    workdir = tempfile.mkdtemp(prefix=f"{WORKDIR_PREFIX}{os.getpid()}-")
     previous = os.environ.get("FLUIDSIM_PATH")
     os.environ["FLUIDSIM_PATH"] = workdir
     try:
@@ -286,3 +325,96 @@ def simulate_field(cfg: WindConfig, field_id: int, max_attempts: int = 4) -> Fie
         wall_seconds=wallclock.perf_counter() - start,
         attempts=attempt,
     )
+
+
+# similarity map of simulate_field: base value -> recorded (effective) value under scale c
+_SCALED = {
+    "viscosity": lambda x, c: c * x,
+    "forcing_rate": lambda x, c: c**3 * x,
+    "forcing_time_correlation": lambda x, c: x / c,
+    "init_rms_speed": lambda x, c: c * x,
+}
+
+
+def _unscale(key: str, recorded: float, scale: float, default: float) -> float | None:
+    """The base value whose effective value under ``scale`` is ``recorded``, bit for bit.
+
+    Inverting in floating point may land an ulp or two away, and a contracting map has
+    several preimages: candidates within 8 ulps that map exactly, the profile default
+    first, else the shortest decimal (profiles are written in decimals).
+    """
+    forward = _SCALED[key]
+    guess = {
+        "viscosity": recorded / scale,
+        "forcing_rate": recorded / scale**3,
+        "forcing_time_correlation": recorded * scale,
+        "init_rms_speed": recorded / scale,
+    }[key]
+    candidates, x = [], guess
+    for _ in range(8):
+        x = np.nextafter(x, -np.inf)
+    for _ in range(17):
+        if forward(float(x), scale) == recorded:
+            candidates.append(float(x))
+        x = np.nextafter(x, np.inf)
+    if not candidates:
+        return None
+    if default in candidates:
+        return default
+    return min(candidates, key=lambda v: len(repr(v)))
+
+
+def config_of_file(path) -> tuple[WindConfig, int]:
+    """The wind section and field id that made the file at ``path``, from its attributes.
+
+    Returns
+    -------
+    WindConfig, int
+        The base parameters (before the similarity rescaling that ``simulate_field`` does
+        again) and the field id; ``simulate_field(cfg, id)`` regenerates the field.
+
+    Raises
+    ------
+    WindFileError
+        Naming the file: a missing ``param_*`` attribute, a recorded seed that the
+        recovered parameters do not give, or a rescaled value with no exact base value.
+    """
+    from dataclasses import fields
+
+    from windswarm.wind.dataset import WindFileError, open_field
+
+    with open_field(path) as ds:
+        attrs = dict(ds.attrs)
+    names = [f.name for f in fields(WindConfig) if f.name not in SOURCE_KEYS]
+    missing = [n for n in names if f"param_{n}" not in attrs]
+    if missing or "similarity_scale" not in attrs or "field_id" not in attrs:
+        raise WindFileError(
+            f"{path}: cannot regenerate: attribute(s) "
+            f"{', '.join(f'param_{n}' for n in missing) or 'similarity_scale/field_id'} missing"
+        )
+    defaults = WindConfig()
+    values = {}
+    for f in fields(WindConfig):
+        if f.name in SOURCE_KEYS:
+            continue
+        value = attrs[f"param_{f.name}"]
+        value = type(getattr(defaults, f.name))(value.item() if hasattr(value, "item") else value)
+        values[f.name] = value
+    scale = float(attrs["similarity_scale"])
+    if scale != 1.0:
+        for key in _SCALED:
+            base = _unscale(key, values[key], scale, getattr(defaults, key))
+            if base is None:
+                raise WindFileError(
+                    f"{path}: cannot regenerate: no {key} gives the recorded "
+                    f"{values[key]!r} under similarity scale {scale!r}"
+                )
+            values[key] = base
+    cfg = WindConfig(**values)
+    field_id = int(attrs["field_id"])
+    if cfg.field_seed(field_id) != int(attrs["seed"]):
+        raise WindFileError(
+            f"{path}: cannot regenerate: root seed {cfg.seed} and id {field_id} give seed "
+            f"{cfg.field_seed(field_id)}, the file records {attrs['seed']}"
+        )
+    return cfg, field_id

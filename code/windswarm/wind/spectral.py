@@ -5,6 +5,10 @@ All functions work on real fields of shape (..., n, n) sampled at ``x_i = i L / 
 with NumPy's real FFT. Derivatives are exact for the represented Fourier modes,
 so a velocity built from a vorticity here is divergence-free to round-off, and the
 pressure solves the discrete Poisson equation to round-off.
+
+:func:`kinetic_energy` and :func:`energy_spectrum` are the diagnostics of the data card and
+``figures/wind_spectra.pdf``, public as ``windswarm.wind.kinetic_energy`` and
+``windswarm.wind.energy_spectrum``.
 """
 
 from __future__ import annotations
@@ -124,3 +128,51 @@ def pressure_from_velocity(
     p_hat = _drop_nyquist(-np.fft.rfft2(pressure_source(u, v, length)) / k2)
     p_hat[..., 0, 0] = 0
     return density * np.fft.irfft2(p_hat, s=(n, n))
+
+
+def kinetic_energy(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Mean kinetic energy per unit mass of (..., n, n) velocity fields, m2 s-2.
+
+    ``mean((u**2 + v**2) / 2)`` over the last two axes (the grid), in float64; equal to
+    ``energy_spectrum(u, v, L)[1].sum(-1) * 2 pi / L`` (Parseval).
+    """
+    u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
+    return 0.5 * (u**2 + v**2).mean(axis=(-2, -1))
+
+
+def energy_spectrum(u: np.ndarray, v: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Shell-summed kinetic energy spectrum of (..., n, n) velocity fields.
+
+    Parameters
+    ----------
+    u, v : ndarray, shape (..., n, n)
+        Velocity components on the periodic grid ``x_i = i L / n``, m s-1.
+    length : float
+        Side ``L`` of the periodic square, m.
+
+    Returns
+    -------
+    k : ndarray, shape (n // 2 + 1,)
+        Shell centres, rad m-1 (multiples of ``2 pi / L``, from 0).
+    energy : ndarray, shape (..., n // 2 + 1)
+        E(k), m3 s-2; ``energy.sum(-1) * 2 pi / L`` equals ``mean((u**2 + v**2) / 2)``.
+    """
+    n = u.shape[-1]
+    u_hat = np.fft.rfft2(u) / n**2
+    v_hat = np.fft.rfft2(v) / n**2
+    density = 0.5 * (np.abs(u_hat) ** 2 + np.abs(v_hat) ** 2)
+    density[..., 1 : (n + 1) // 2] *= 2  # rfft keeps one of each +-kx pair
+    kx = np.fft.rfftfreq(n, d=1.0 / n)[None, :]
+    ky = np.fft.fftfreq(n, d=1.0 / n)[:, None]
+    shell = np.rint(np.hypot(kx, ky)).astype(int)
+    dk = 2 * np.pi / length
+    n_shells = n // 2 + 1
+    flat = density.reshape(*density.shape[:-2], -1)
+    index = np.broadcast_to(shell, density.shape[-2:]).ravel()
+    keep = index < n_shells  # the corner modes beyond the last full shell
+    energy = np.zeros((*density.shape[:-2], n_shells))
+    for s in range(n_shells):
+        energy[..., s] = flat[..., index == s].sum(-1)
+    lost = flat[..., ~keep].sum(-1)
+    energy[..., -1] += lost  # keeps the sum exact; shells past n/2 are incomplete anyway
+    return np.arange(n_shells) * dk, energy / dk

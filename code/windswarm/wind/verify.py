@@ -47,6 +47,7 @@ from windswarm.integrity import (
 from windswarm.wind.dataset import (
     INDEX_NAME,
     WindFileError,
+    WindUnitsError,
     content_hash,
     field_path,
     open_field,
@@ -131,7 +132,29 @@ def _attribute_problems(ds, row: dict[str, str], field_id: int) -> tuple[list[st
         problems.append(
             f"split: {INDEX_NAME} says {row['split']}, the file records {attrs.get('split')}"
         )
+    problems += _shape_problems(ds, row)
     return problems, holds
+
+
+def _shape_problems(ds, row: dict[str, str]) -> list[str]:
+    """Frames and grid of a file that differ from its index row (a resampled copy)."""
+    time = ds["time"].values.astype(float)
+    n, recorded_n = time.size, int(row["n_frames"])
+    period = float(time[1] - time[0]) if n > 1 else float("nan")
+    recorded_period = float(row["frame_period_s"])
+    problems = []
+    if n != recorded_n or not abs(period - recorded_period) <= 1e-6 * max(1.0, recorded_period):
+        problems.append(
+            f"{n} frames every {period:g} s, {INDEX_NAME} says {recorded_n} every "
+            f"{recorded_period:g} s (a resampled or cut copy?)"
+        )
+    grid = (ds.sizes.get("y"), ds.sizes.get("x"))
+    if grid != (int(row["store_grid"]),) * 2:
+        problems.append(
+            f"{grid[1]} x {grid[0]} grid, {INDEX_NAME} says {row['store_grid']} x "
+            f"{row['store_grid']}"
+        )
+    return problems
 
 
 class _References:
@@ -198,6 +221,8 @@ def _diagnose(check: FieldCheck, row, refs: _References, digest: str, record) ->
     )
     try:
         ds = open_field(check.path)
+    except WindUnitsError as exc:  # values in other units: say so, not "flow: different"
+        return check.fault(f"{str(exc).split(': ', 1)[1]}; {altered}")
     except WindFileError as exc:
         if "wrong variables" in str(exc):
             return check.fault(str(exc).split(": ", 1)[1] + " (the file was rewritten)")
@@ -272,7 +297,9 @@ def _name_swaps(checks: dict[int, FieldCheck]) -> None:
             check.problems = [f"{check.path}: swapped with {other.path.name}"]
 
 
-def verify_wind(data_dir: str | Path, ids: list[int] | None = None, deep: bool = True) -> Report:
+def verify_wind(
+    data_dir: str | Path, ids: list[int] | None = None, deep: bool = True, present: bool = False
+) -> Report:
     """Check the wind files of ``data_dir`` (integrity, then reproducibility).
 
     Parameters
@@ -285,6 +312,10 @@ def verify_wind(data_dir: str | Path, ids: list[int] | None = None, deep: bool =
     deep : bool
         Also open canonical files and compare their recorded id, seed and split with the
         index (files that are not the canonical bytes are always opened).
+    present : bool
+        Only the fields whose files are there (a subset fetched with ``--ids`` or
+        ``--split``): absent files are not reported, extra files still are. A folder with
+        none of the index's files is a problem.
 
     Returns
     -------
@@ -335,6 +366,13 @@ def verify_wind(data_dir: str | Path, ids: list[int] | None = None, deep: bool =
                     same = file_sha256(path) == canonical[path.name]
                     listed = f"; {SUMS_NAME} lists it" + ("" if same else ", with other bytes")
                 report.problems.append(f"{path}: extra file: not in {INDEX_NAME}{listed}")
+    if present:
+        wanted = ids if ids is not None else sorted(rows)
+        ids = [i for i in wanted if field_path(i, data_dir).is_file()]
+        if not ids:
+            report.problems.append(
+                f"{data_dir}: none of the {len(wanted)} wind file(s) asked for is there"
+            )
     refs = _References(data_dir, trusted.get(FINGERPRINT_NAME, False))
     checks = {}
     for field_id in ids if ids is not None else sorted(rows):

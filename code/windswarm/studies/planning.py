@@ -1,0 +1,285 @@
+"""What the studies run (:mod:`windswarm.studies.planning`)
+=========================================================
+
+The planning of ``rules/studies.smk``: which checkpoints a study trains, which evaluation
+records each row of its table reads, and where they are. The rules call these methods and
+stay declarative; the paths are those of the workflow (``results_dir`` and
+``checkpoint_dir`` of the running profile).
+
+Conditions study. A condition changes dotted keys of the profile (``set``) beyond the
+study's common ones. It trains and evaluates the models it applies to only where it
+changes something; otherwise its rows read the baseline's records (``ours``), and those
+are the main pipeline's when the study has no common keys. A classical controller has no
+training, so it is evaluated again only where the condition changes the simulator or the
+evaluation (``swarm.*``, ``evaluation.*`` keys).
+
+Budget study. One run per model and seed trains to the model's largest multiple of the
+profile's budget and keeps a snapshot at each smaller multiple; every snapshot is scored.
+
+.. autosummary::
+
+   ConditionsPlan   the conditions study's runs, records and checkpoints
+   BudgetPlan       the budget study's
+   StudiesPlan      the studies a profile builds (workflow.studies), together
+   study_file       the path of a study file, relative to the working directory if inside
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from windswarm.studies.profiles import load_study
+
+BASELINE = "ours"  # the conditions study's baseline condition
+SIMULATOR_SECTIONS = ("swarm", "evaluation")  # keys that change what a controller meets
+CONDITION_OUTPUTS = ["figures/conditions.pdf", "figures/conditions_table.md"]
+BUDGET_OUTPUTS = ["figures/budget.pdf", "figures/budget_table.md"]
+
+
+def study_file(config_dir: str | Path, name: str) -> str:
+    """``config_dir/studies/name.yaml``, relative to the working directory where inside it."""
+    path = Path(config_dir) / "studies" / f"{name}.yaml"
+    return str(path.relative_to(Path.cwd()) if path.is_relative_to(Path.cwd()) else path)
+
+
+def _touches_simulator(changes: dict[str, Any]) -> bool:
+    return any(key.split(".")[0] in SIMULATOR_SECTIONS for key in changes)
+
+
+@dataclass(frozen=True)
+class ConditionsPlan:
+    """The conditions study's runs.
+
+    Parameters
+    ----------
+    study : dict
+        The study file as :func:`~windswarm.studies.profiles.load_study` reads it.
+    results_dir, checkpoint_dir : str
+        The running profile's folders (``results_dir``, ``checkpoint_dir``).
+    """
+
+    study: dict[str, Any]
+    results_dir: str
+    checkpoint_dir: str
+
+    @property
+    def folder(self) -> str:
+        """The study's results folder: profiles and evaluations of its own runs."""
+        return f"{self.results_dir}/studies/conditions"
+
+    @property
+    def conditions(self) -> list[str]:
+        return list(self.study["conditions"])
+
+    def changes(self, condition: str) -> dict[str, Any]:
+        """The keys ``condition`` changes beyond the study's common ones."""
+        return self.study["conditions"][condition].get("set", {})
+
+    def models(self, condition: str) -> list[str]:
+        """The learned models ``condition`` applies to (default: the study's)."""
+        return list(self.study["conditions"][condition].get("models", self.study["models"]))
+
+    def skipped(self, condition: str, method: str) -> bool:
+        """Whether ``condition`` leaves ``method`` out (its table shows it as not run)."""
+        return method in self.study["conditions"][condition].get("skip", [])
+
+    def served_by(self, condition: str, method: str, learned: bool = True) -> str | None:
+        """The condition whose run of ``method`` ``condition`` scores; None: the main pipeline's.
+
+        A condition without keys of its own (or a model it does not apply to) scores the
+        baseline's runs, and a controller the baseline's unless the condition changes the
+        simulator; the baseline is the main pipeline's run when the study has no common keys.
+        """
+        common, own = self.study.get("set", {}), self.changes(condition)
+        if learned:
+            if not own or method not in self.models(condition):
+                condition = BASELINE
+            baseline_is_main = not common
+        else:
+            if not _touches_simulator(own):
+                condition = BASELINE
+            baseline_is_main = not _touches_simulator(common)
+        return None if condition == BASELINE and baseline_is_main else condition
+
+    def trains_models(self, condition: str) -> bool:
+        """Whether ``condition`` trains models of its own (into checkpoints/conditions/...)."""
+        return any(self.served_by(condition, m) == condition for m in self.models(condition))
+
+    def result(self, condition: str, method: str, seed: int | None = None) -> str:
+        """Evaluation record of ``method`` (with a seed: a learned model) under ``condition``."""
+        source = self.served_by(condition, method, learned=seed is not None)
+        folder = f"{self.results_dir}/eval" if source is None else f"{self.folder}/{source}/eval"
+        if seed is None:
+            return f"{folder}/classical/{method}.nc"
+        return f"{folder}/{method}/seed{seed}.nc"
+
+    def records(self) -> list[tuple[str, str, str]]:
+        """(condition, method, record) of every cell of the table, learned models first."""
+        learned = [
+            (c, m, self.result(c, m, s))
+            for c in self.conditions
+            for m in self.study["models"]
+            for s in self.study["seeds"]
+            if not self.skipped(c, m)
+        ]
+        classical = [(c, m, self.result(c, m)) for c in self.conditions for m in self.controllers]
+        return learned + classical
+
+    @property
+    def controllers(self) -> list[str]:
+        return list(self.study["controllers"])
+
+    def results(self) -> list[str]:
+        """Every evaluation record the table reads, once each, sorted."""
+        return sorted({path for _, _, path in self.records()})
+
+    def record_args(self) -> list[str]:
+        """``condition:method:record`` of each cell (``windswarm conditions-table --record``)."""
+        return [f"{c}:{m}:{path}" for c, m, path in self.records()]
+
+    def own_results(self) -> list[str]:
+        """The records of the study's own runs (under :attr:`folder`), sorted."""
+        return [r for r in self.results() if r.startswith(f"{self.folder}/")]
+
+    def checkpoints(self) -> list[str]:
+        """The checkpoints the study trains."""
+        return [
+            f"{self.checkpoint_dir}/conditions/{c}/{m}/seed{s}.pt"
+            for c in self.conditions
+            if self.trains_models(c)
+            for m in self.models(c)
+            if not self.skipped(c, m)
+            for s in self.study["seeds"]
+        ]
+
+
+@dataclass(frozen=True)
+class BudgetPlan:
+    """The budget study's runs.
+
+    Parameters
+    ----------
+    study : dict
+        The study file as :func:`~windswarm.studies.profiles.load_study` reads it.
+    results_dir, checkpoint_dir : str
+        The running profile's folders.
+    budget : int
+        The profile's training budget (``train.total_timesteps``), team-steps: multiple 1.
+    """
+
+    study: dict[str, Any]
+    results_dir: str
+    checkpoint_dir: str
+    budget: int
+
+    @property
+    def folder(self) -> str:
+        """The study's results folder: profiles and evaluations."""
+        return f"{self.results_dir}/studies/budget"
+
+    @property
+    def runs(self) -> dict[str, dict[str, Any]]:
+        """Model -> its run (``seeds``, ``up_to``)."""
+        return self.study["runs"]
+
+    def multiples(self, model: str) -> list[int]:
+        """The multiples of the budget at which ``model`` is scored, the largest last."""
+        return [m for m in self.study["multiples"] if m <= self.runs[model]["up_to"]]
+
+    def checkpoint(self, model: str, seed: int, multiple: int) -> str:
+        """The run's final checkpoint at its top multiple, a snapshot below it."""
+        stem = f"{self.checkpoint_dir}/budget/{model}/seed{seed}"
+        if multiple == self.runs[model]["up_to"]:
+            return f"{stem}.pt"
+        return f"{stem}.step{multiple * self.budget}.pt"
+
+    def snapshots(self, model: str) -> list[str]:
+        """The snapshots of ``model``'s run below its top multiple, with a ``{seed}`` field."""
+        stem = f"{self.checkpoint_dir}/budget/{model}/seed{{seed}}"
+        return [f"{stem}.step{m * self.budget}.pt" for m in self.multiples(model)[:-1]]
+
+    def records(self) -> list[tuple[str, int, str]]:
+        """(method, multiple, record) of every cell of the table; controllers at multiple 0."""
+        learned = [
+            (m, x, f"{self.folder}/eval/{m}/x{x}/seed{s}.nc")
+            for m, run in self.runs.items()
+            for s in run["seeds"]
+            for x in self.multiples(m)
+        ]
+        classical = [
+            (c, 0, f"{self.folder}/eval/classical/{c}.nc") for c in self.study["controllers"]
+        ]
+        return learned + classical
+
+    def results(self) -> list[str]:
+        """Every evaluation record the table reads, in table order."""
+        return [path for _, _, path in self.records()]
+
+    def record_args(self) -> list[str]:
+        """``method:multiple:record`` of each cell (``windswarm budget-table --record``)."""
+        return [f"{m}:{x}:{path}" for m, x, path in self.records()]
+
+    def checkpoints(self) -> list[str]:
+        """The study's checkpoints, snapshots included."""
+        return [
+            self.checkpoint(m, s, x)
+            for m, run in self.runs.items()
+            for s in run["seeds"]
+            for x in self.multiples(m)
+        ]
+
+
+@dataclass(frozen=True)
+class StudiesPlan:
+    """The studies a profile builds (``workflow.studies``), as the workflow sees them.
+
+    Parameters
+    ----------
+    studies : list of str
+        ``workflow.studies``: any of ``conditions``, ``budget``.
+    conditions : ConditionsPlan
+    budget : BudgetPlan
+    """
+
+    studies: list[str]
+    conditions: ConditionsPlan
+    budget: BudgetPlan
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any], config_dir: str | Path) -> StudiesPlan:
+        """The plan of a validated profile; the study files are read from ``config_dir``."""
+        results, ckpt = config["results_dir"], config["checkpoint_dir"]
+        cond = load_study(study_file(config_dir, "conditions"))
+        budget = load_study(study_file(config_dir, "budget"))
+        return cls(
+            list(config["workflow"]["studies"]),
+            ConditionsPlan(cond, results, ckpt),
+            BudgetPlan(budget, results, ckpt, int(config["train"]["total_timesteps"])),
+        )
+
+    def results(self) -> list[str]:
+        """Every evaluation record the built studies' tables read."""
+        out = self.conditions.results() if "conditions" in self.studies else []
+        return out + (self.budget.results() if "budget" in self.studies else [])
+
+    def learned_results(self) -> list[str]:
+        """Evaluations of the studies' own checkpoints (the committed reference covers them)."""
+        out = self.conditions.own_results() if "conditions" in self.studies else []
+        out += self.budget.results() if "budget" in self.studies else []
+        return sorted({r for r in out if "/classical/" not in r})
+
+    def checkpoints(self) -> list[str]:
+        """The built studies' checkpoints, snapshots included."""
+        out = self.conditions.checkpoints() if "conditions" in self.studies else []
+        return out + (self.budget.checkpoints() if "budget" in self.studies else [])
+
+    def outputs(self, reference_check: str | None = None) -> list[str]:
+        """The figures and tables of the built studies, and ``reference_check`` (the report
+        of their fresh evaluations against a committed reference) if given."""
+        out = {"conditions": CONDITION_OUTPUTS, "budget": BUDGET_OUTPUTS}
+        paths = [path for study in self.studies for path in out[study]]
+        if reference_check and self.studies:
+            paths.append(reference_check)
+        return paths

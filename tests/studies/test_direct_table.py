@@ -1,0 +1,58 @@
+"""The direct-optimisation study: its grid runs the optimiser's own CLI, and its verdict
+follows the issue's rule from the measured ratios."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from windswarm.studies.direct import GRID, Row, _verdict, methods
+from windswarm.training.direct import DirectConfig, _parser
+
+
+def _row(name: str, optimiser: str, objective: str, ratio: float, reward: float) -> Row:
+    return Row(
+        name, name, "full", objective, optimiser, 0.2, 0.18, 0.22,
+        ratio, ratio - 0.01, ratio + 0.01, reward, reward - 0.01, reward + 0.01,
+    )  # fmt: skip
+
+
+def test_every_cell_is_a_valid_command_of_the_optimiser():
+    names = [run.name for run in GRID]
+    assert len(set(names)) == len(names) == 8
+    fields = [f.name for f in dataclasses.fields(DirectConfig)]
+    for run in GRID:
+        cmd = run.command("train")
+        assert cmd[1:4] == ["-m", "windswarm.training.direct", "train"]
+        args = _parser().parse_args(cmd[3:])
+        cfg = DirectConfig(**{k: getattr(args, k) for k in fields if getattr(args, k) is not None})
+        assert (cfg.policy, cfg.objective, cfg.method) == (run.policy, run.objective, run.method)
+        assert args.out == run.checkpoint and run.checkpoint.parent.name == "direct"
+    # the table's rows: tracking only, SAC's two shipped models, then every cell
+    assert [m.name for m in methods()][:3] == ["tracking", "sac_full", "sac_mlp_base"]
+    assert len(methods()) == 3 + len(GRID)
+
+
+def test_the_verdict_reads_the_ratios_as_the_issue_says():
+    sac = _row("sac_full", "SAC (shipped)", "reward", 0.50, -0.46)
+    optimiser_capped = [
+        sac,
+        _row("a", "APG (BPTT)", "reward", 0.30, -0.30),
+        _row("b", "APG (BPTT)", "position", 0.22, -3.0),
+    ]
+    text = _verdict(optimiser_capped)
+    assert "well below 0.5, so the optimiser" in text
+    assert "above SAC's interval" in text and "not above" not in text
+    reward_capped = [
+        sac,
+        _row("a", "APG (BPTT)", "reward", 0.51, -0.40),
+        _row("b", "APG (BPTT)", "position", 0.21, -4.0),
+    ]
+    assert "the reward design caps the method" in _verdict(reward_capped)
+    neither = [
+        sac,
+        _row("a", "CMA-ES", "reward", 0.5, -0.47),
+        _row("b", "CMA-ES", "position", 0.45, -1),
+    ]
+    text = _verdict(neither)
+    assert "neither case holds" in text and "not above SAC's interval" in text
+    assert "incomplete" in _verdict([sac])
