@@ -90,3 +90,21 @@ def test_licences_agree_across_license_pyproject_citation_and_data_card():
     assert data["license"] == "CC-BY-4.0" and data["version"] == DATASET_VERSION
     card = (ROOT / "wind_data" / "README.md").read_text()
     assert re.search(r"licen[cs]e\s*\|\s*CC-BY-4\.0", card, re.I), "data card licence row"
+
+
+def test_the_data_card_leads_with_three_commands_that_exist():
+    import subprocess
+    import sys
+
+    card = (ROOT / "wind_data" / "README.md").read_text()
+    first = card.split("\n## ", 2)[1]
+    assert first.startswith("Get the winds in 3 commands")
+    block = re.search(r"```bash\n(.*?)```", first, re.S).group(1)
+    commands = [line.split("#")[0].split() for line in block.strip().splitlines()]
+    assert [c[0] for c in commands] == ["pip", "windswarm", "python"]
+    # every option of the fetch line is one that `windswarm fetch --help` offers
+    help_text = subprocess.run([sys.executable, "-m", "windswarm", "fetch", "--help"],
+                               capture_output=True, text=True, check=True).stdout  # fmt: skip
+    assert all(opt in help_text for opt in commands[1] if opt.startswith("--"))
+    smk = (ROOT / "rules" / "wind.smk").read_text()
+    assert "snakemake --cores 2 winds" in block and "\nrule winds:" in smk

@@ -241,3 +241,19 @@ def test_interp_periodic_is_the_sampler_on_plain_xarray_and_wraps_around(synthet
         assert node["u"] == pytest.approx(float(ds["u"][4, 7, 5]), rel=1e-6)
         vort = interp_periodic(ds, 0.25, 3.0, 4.0, variables=("vorticity",))
         assert set(vort) == {"vorticity"}
+
+
+def test_a_trusted_manifest_is_copied_in_but_never_written_over_a_reference(
+    mirror, synthetic_dir, tmp_path
+):
+    url, _ = mirror
+    dest = tmp_path / "winds"
+    fetch(url, dest, ids=[2], manifest=synthetic_dir / "SHA256SUMS")
+    assert (dest / "SHA256SUMS").read_bytes() == (synthetic_dir / "SHA256SUMS").read_bytes()
+    assert verify_wind(dest, present=True).ok
+    other = tmp_path / "other.sums"
+    other.write_text((synthetic_dir / "SHA256SUMS").read_text().replace("index.csv", "x.csv"))
+    before = (dest / "SHA256SUMS").read_bytes()
+    with pytest.raises(FetchError, match="differs from --manifest .*nothing was changed"):
+        fetch(url, dest, ids=[2], manifest=other)
+    assert (dest / "SHA256SUMS").read_bytes() == before

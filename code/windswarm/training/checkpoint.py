@@ -434,10 +434,12 @@ def _check_pair(path: Path, payload: dict[str, Any], sidecar: dict[str, Any]) ->
     saved = payload.get("state", {}).get("config")
     if saved is not None and "train" in sidecar:
         a, b = json.loads(json.dumps(saved, default=str)), sidecar["train"]
+        # an earlier save of a resumed run may predate a change a resume allows
+        free = frozenset() if current else RESUMABLE_CHANGES
         problems += [
             f"train.{k}: .pt {a.get(k)!r}, sidecar {b.get(k)!r}"
             for k in sorted(set(a) | set(b))
-            if a.get(k) != b.get(k)
+            if k not in free and a.get(k) != b.get(k)
         ]
     step = int(payload.get("global_step", -1))
     if current and step != int(sidecar.get("global_step", step)):

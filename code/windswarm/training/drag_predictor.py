@@ -40,6 +40,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -164,8 +165,13 @@ def collect(
     return {k: torch.cat(v) for k, v in out.items()}
 
 
-def make_data(args: Args, config: dict) -> dict[str, dict[str, torch.Tensor]]:
-    """The train and validation rollouts, from ``args.data`` or made and cached there."""
+def make_data(
+    args: Args, config: dict, winds: Mapping[str, WindBank] | None = None
+) -> dict[str, dict[str, torch.Tensor]]:
+    """The train and validation rollouts, from ``args.data`` or made and cached there.
+
+    ``winds`` (``{"train": bank, "val": bank}``) replaces the profile's wind files (tests).
+    """
     path = Path(args.data)
     cfg = _swarm(config)
     key = dict(
@@ -180,6 +186,8 @@ def make_data(args: Args, config: dict) -> dict[str, dict[str, torch.Tensor]]:
         val_fields=int(config.get("train", {}).get("val_fields", 5)),
         wind_index_sha256=ckpt.sha256_file(Path(config["wind_dir"]) / "index.csv"),
     )
+    if winds is not None:
+        key["banks"] = {split: list(map(int, bank.ids)) for split, bank in winds.items()}
     key = json.loads(json.dumps(key))
     if path.is_file():
         data = torch.load(path, weights_only=True)
@@ -189,23 +197,26 @@ def make_data(args: Args, config: dict) -> dict[str, dict[str, torch.Tensor]]:
     seed, val_fields = int(config.get("seed", 0)), key["val_fields"]
     data = {"key": key}
     for split, episodes in (("train", args.train_episodes), ("val", args.val_episodes)):
-        ids = split_field_ids(config["wind_dir"], split, val_fields, seed)
-        if split == "train" and args.train_fields > 0:
-            ids = ids[: args.train_fields]
-        winds = WindBank.from_files([field_path(i, config["wind_dir"]) for i in ids])
+        if winds is not None:
+            bank = winds[split]
+        else:
+            ids = split_field_ids(config["wind_dir"], split, val_fields, seed)
+            if split == "train" and args.train_fields > 0:
+                ids = ids[: args.train_fields]
+            bank = WindBank.from_files([field_path(i, config["wind_dir"]) for i in ids])
         t0 = time.time()
         data[split] = collect(
             cfg,
-            winds,
+            bank,
             episodes,
             args.num_envs,
             args.data_seed + (split == "val") * 10_000,
             args.behaviour_gain,
             args.skip_steps,
         )
-        data[split]["field_ids"] = torch.tensor(winds.ids)
+        data[split]["field_ids"] = torch.tensor(bank.ids)
         print(f"collected {episodes} {split} episodes in {time.time() - t0:.0f} s", flush=True)
-        del winds
+        del bank
     ckpt.save_torch(path, data)
     return data
 
@@ -232,8 +243,11 @@ def _rmse(model: DragPredictor, split: dict[str, torch.Tensor], window: int, bas
     return math.sqrt(total / count)
 
 
-def train(args: Args) -> dict:
-    """Train one predictor; returns the sidecar's summary (RMSEs, epochs, wall time)."""
+def train(args: Args, winds: Mapping[str, WindBank] | None = None) -> dict:
+    """Train one predictor; returns the sidecar's summary (RMSEs, epochs, wall time).
+
+    ``winds`` (``{"train": bank, "val": bank}``) replaces the profile's wind files (tests).
+    """
     # TRY NOT TO MODIFY: seeding, threads, paths
     t_start = time.time()
     torch.set_num_threads(args.num_threads)
@@ -242,7 +256,7 @@ def train(args: Args) -> dict:
         raise ValueError(f"--window {args.window}: must be in [2, {DATA_WINDOW}]")
     arch = PredictorArch(args.window, args.hidden, args.neighbours, args.base_gain)
     out = Path(args.out or f"checkpoints/{arch.name}/seed{args.seed}.pt")
-    data = make_data(args, config)
+    data = make_data(args, config, winds)
     train_data, val_data = data["train"], data["val"]
     torch.manual_seed(args.seed)
     generator = torch.Generator().manual_seed(args.seed)

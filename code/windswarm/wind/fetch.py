@@ -202,8 +202,13 @@ def _trusted_sums(base, dest: Path, manifest, sums_sha256, retries, timeout) -> 
         manifest = Path(manifest)
         if not manifest.is_file():
             raise FetchError(f"{manifest}: checksum manifest not found")
-        if not target.is_file() or file_sha256(target) != file_sha256(manifest):
+        if not target.is_file():
             atomic_write_text(target, manifest.read_text())
+        elif file_sha256(target) != file_sha256(manifest):  # never rewrite a reference
+            raise FetchError(
+                f"{target}: differs from --manifest {manifest}; nothing was changed (fetch "
+                "into another folder, or drop --manifest to use the one there)"
+            )
     elif not target.is_file():  # a mirror's manifest, trusted through the pinned root hash
         root = sums_sha256 or RELEASE_SUMS_SHA256
         download(f"{base}/{SUMS_NAME}", target, root, retries, timeout)
