@@ -1,9 +1,14 @@
 """Same seed, same numbers: the old code and the new, compared bit for bit.
 
     python code/benchmarks/same_numbers.py               # about 2 min on free cores
+    python code/benchmarks/same_numbers.py --against code/benchmarks/same_numbers.json
 
 Two checks, each run once with the code of ``--old-commit`` (default 3642243, unpacked as
-in ``bench_sac.py``) and once with this checkout, each in its own process:
+in ``bench_sac.py``) and once with this checkout, each in its own process; or, with
+``--against``, once with this checkout against the digests recorded in a JSON file
+(``--save`` writes this checkout's). ``same_numbers.json`` holds the digests of the kNN
+graph's total order (distance, then index): they differ from 3642243's where equal
+distances meet, in the noise-free case only (3642243 ordered ties as ``torch.topk``).
 
 - **Training.** Trains ``full`` and ``mlp_base`` (n = 25, k = 12) and ``residual_dob`` and
   ``full_prevcomp`` (n = 9, k = 8) for 2 400 transitions of 8 environments (960 updates of
@@ -155,29 +160,42 @@ def worker(root: str, out: str) -> dict[str, dict[str, str]]:
     return {"training": result, "simulator": simulator_digests()}
 
 
+def run_worker(root: Path, name: str) -> dict[str, dict[str, str]]:
+    """The digests of the code tree ``root``, computed in a process of its own."""
+    import tempfile
+
+    out = tempfile.mkdtemp(prefix=f"same_numbers_{name}_")
+    res = subprocess.run(
+        [sys.executable, __file__, "--worker", str(root), out],
+        check=True,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": ""},
+    )
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--worker", nargs=2, metavar=("ROOT", "OUT"), help=argparse.SUPPRESS)
     p.add_argument("--old-commit", default=OLD_COMMIT, help="the commit to compare against")
+    p.add_argument("--against", type=Path, help="compare with the digests of this JSON file")
+    p.add_argument("--save", type=Path, help="write this checkout's digests to this JSON file")
     args = p.parse_args(argv)
     if args.worker:
         print(json.dumps(worker(*args.worker)), flush=True)
         return 0
-    import tempfile
 
-    digests = {}
-    for name, root in (("old", old_tree(args.old_commit)), ("new", REPO)):
-        out = tempfile.mkdtemp(prefix=f"same_numbers_{name}_")
-        res = subprocess.run(
-            [sys.executable, __file__, "--worker", str(root), out],
-            check=True,
-            capture_output=True,
-            text=True,
-            env={**os.environ, "PYTHONPATH": ""},
-        )
-        digests[name] = json.loads(res.stdout.strip().splitlines()[-1])
+    digests = {"new": run_worker(REPO, "new")}
+    if args.against:
+        digests["old"] = json.loads(args.against.read_text())
+        print(f"old: {args.against}; new: {REPO}")
+    else:
+        digests["old"] = run_worker(old_tree(args.old_commit), "old")
+        print(f"old: commit {args.old_commit}; new: {REPO}")
+    if args.save:
+        args.save.write_text(json.dumps(digests["new"], indent=2) + "\n")
     same = True
-    print(f"old: commit {args.old_commit}; new: {REPO}")
     print(f"{'model':<14} {'old weights':>16} {'new weights':>16} {'old curves':>16} "
           f"{'new curves':>16}  same")  # fmt: skip
     for model, _, _ in CASES:

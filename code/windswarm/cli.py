@@ -91,15 +91,18 @@ DETAILS: dict[str, tuple[str, str]] = {
     "verify": (
         "Check wind files against index.csv and SHA256SUMS (and, with --checkpoints, the "
         "shipped checkpoints against their SHA256SUMS). Prints one line per file and exits "
-        "non-zero naming every missing, truncated, altered or malformed file.",
+        "non-zero naming every missing, truncated, altered or malformed file (--present: only "
+        "the files that are there, for a fetched subset).",
         "windswarm verify wind_data --checkpoints checkpoints",
     ),
     "fetch": (
-        "Download the canonical wind files instead of regenerating them, with pooch, and check "
-        "each against the committed SHA256SUMS: an interrupted transfer is resumed, a file "
-        "whose checksum differs is refused, named and not kept. The canonical release is not "
-        "published yet: give --url (or wind.url in the profile) of a folder serving the files.",
-        "windswarm fetch --ids 3 17 --url http://127.0.0.1:8000 --dest wind_data",
+        "Download the wind release into any folder instead of regenerating it: its SHA256SUMS "
+        "(the committed one, --manifest, or the server's when its sha256 is the release's), "
+        "index.csv, fingerprints.nc4 and the wind files (all, --ids or --split), each checked: "
+        "an interrupted transfer is resumed, a file whose checksum differs or an HTML page is "
+        "refused, named and not kept. The canonical release is not published yet: give --url "
+        "(or wind.url in the profile) of a folder serving the files.",
+        "windswarm fetch --split test --url http://127.0.0.1:8000 --dest winds",
     ),
     "pack": (
         "For maintainers: check every wind file of a folder against its SHA256SUMS and write "

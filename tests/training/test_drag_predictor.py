@@ -80,7 +80,7 @@ def test_the_ablation_checkpoint_runs_the_frozen_protocol(profile, banks, tmp_pa
     controller = load_drag_predictor(out)  # what `windswarm evaluate --factory` calls
     assert controller.name == "drag_predictor_noneigh" and controller.train_seed == 1
     assert not controller.model.arch.neighbours
-    cfg = EvalConfig(episodes=3, batch_envs=3, n=9, k=4, split="val")
+    cfg = EvalConfig(episodes=4, batch_envs=4, n=9, k=4, split="val")
     ds = evaluate(controller, SwarmConfig(**SWARM), banks["val"], cfg, controller.name, 1)
     assert ds.attrs["method"] == "drag_predictor_noneigh" and ds.attrs["learned"] == 1
     assert ds["seed"].values.tolist() == [1]

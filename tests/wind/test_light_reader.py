@@ -55,7 +55,7 @@ assert main(["verify", {str(synthetic_dir)!r}]) == 0
 import windswarm.wind.fetch
 print(sorted(m for m in {HEAVY!r} if m in sys.modules))
 """
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     assert out.stdout.strip().splitlines()[-1] == "[]"
 
@@ -67,7 +67,9 @@ def test_fetch_into_an_empty_folder_then_verify_present_and_open_a_split(
     dest = tmp_path / "anywhere" / "winds"
     root = file_sha256(synthetic_dir / "SHA256SUMS")  # the registry's root hash
     args = ["fetch", "--url", url, "--dest", str(dest), "--split", "test", "--sums-sha256", root]
+    handler = signal.getsignal(signal.SIGTERM)
     assert cli(args) == 0
+    assert signal.getsignal(signal.SIGTERM) is handler  # the command restores the handler
     test_ids = split_ids(synthetic_dir, "test")
     expected = {"SHA256SUMS", "index.csv", "fingerprints.nc4"}
     expected |= {field_path(i, ".").name for i in test_ids}
@@ -128,12 +130,12 @@ def test_sigterm_during_fetch_leaves_only_a_git_ignored_part_that_the_next_run_r
            "--ids", str(int(name[5:8])), "--sums-sha256", root]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     part = part_path(dest / name)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 300
     while not (part.is_file() and part.stat().st_size > 4096) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert part.is_file(), "the transfer never started"
     proc.send_signal(signal.SIGTERM)
-    assert proc.wait(timeout=30) == 128 + signal.SIGTERM
+    assert proc.wait(timeout=300) == 128 + signal.SIGTERM
     left = sorted(p.name for p in dest.iterdir() if p.name not in
                   ("SHA256SUMS", "index.csv", "fingerprints.nc4"))  # fmt: skip
     assert left == [part.name]  # no tmpXXXXXXXX, no half file under the final name

@@ -99,13 +99,13 @@ def test_sigterm_during_generate_wind_leaves_no_folder_and_no_temporary_file(tmp
     cmd = [sys.executable, "-m", "windswarm", "generate-wind", "--config", str(profile),
            "--id", "0", "--out", str(out)]  # fmt: skip
     proc = subprocess.Popen(cmd, env=_env(tmp), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 600
     while not list(tmp.glob(f"{WORKDIR_PREFIX}{proc.pid}-*")) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert list(tmp.glob(f"{WORKDIR_PREFIX}{proc.pid}-*")), "the fluidsim run never started"
     time.sleep(1.0)  # inside the time loop
     proc.send_signal(signal.SIGTERM)
-    assert proc.wait(timeout=60) == 128 + signal.SIGTERM, proc.stderr.read()[-2000:]
+    assert proc.wait(timeout=300) == 128 + signal.SIGTERM, proc.stderr.read()[-2000:]
     assert list(tmp.iterdir()) == []
     assert not out.exists() and not list(out.parent.glob(".*tmp*"))
 

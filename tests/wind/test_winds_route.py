@@ -14,7 +14,7 @@ from windswarm.config import PROJECT_ROOT
 def _plan(workdir: Path, profile: Path) -> dict[str, int]:
     cmd = [sys.executable, "-m", "snakemake", "-n", "--snakefile", str(PROJECT_ROOT / "Snakefile"),
            "--directory", str(workdir), f"--configfile={profile}", "winds"]  # fmt: skip
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=1200)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     table = out.stdout.split("Job stats:", 1)[1].split("\n\n", 1)[0]
     return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)}

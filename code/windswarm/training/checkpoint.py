@@ -53,6 +53,7 @@ import hashlib
 import json
 import os
 import pickle
+import re
 import subprocess
 import tempfile
 from collections.abc import Iterator
@@ -461,10 +462,13 @@ def _unpickle(path: Path, map_location: str | torch.device = "cpu") -> Any:
     try:
         return torch.load(path, map_location=map_location, weights_only=True)
     except pickle.UnpicklingError as exc:
-        first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+        # torch's message advises weights_only=False; only its reason is passed on
+        found = re.search(r"WeightsUnpickler error: ([^.]*)", str(exc))
+        lines = str(exc).strip().splitlines()
+        why = found[1] if found else (lines[0] if lines else type(exc).__name__)
         raise CheckpointError(
             f"{path}: holds objects other than tensors and plain containers, which are never "
-            f"unpickled here (torch.load weights_only=True refused it: {first})"
+            f"unpickled here (torch.load weights_only=True refused it: {why})"
         ) from exc
     except Exception as exc:  # noqa: BLE001 - any reading failure is reported the same way
         raise CheckpointError(f"{path}: not a readable torch checkpoint ({exc})") from exc

@@ -53,9 +53,9 @@ def generate_wind(argv: list[str]) -> int:
     from windswarm.wind.fetch import terminate_as_exit
     from windswarm.wind.generate import extra_fftw_flags, simulate_field
 
-    terminate_as_exit()  # SIGTERM: the fluidsim folder and the temporary file are removed
-    result = simulate_field(cfg, field_id)
-    write_field(result, cfg, args.out)
+    with terminate_as_exit():  # SIGTERM: the fluidsim folder and the temporary file go
+        result = simulate_field(cfg, field_id)
+        write_field(result, cfg, args.out)
     # the local record: if these bytes are not the canonical ones (other hardware), later
     # stages still check the file against what was written here
     write_local_record(args.out, fftw_flags=list(extra_fftw_flags()), seed=result.seed)

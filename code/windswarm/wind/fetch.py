@@ -33,12 +33,14 @@ The canonical release is not published yet
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
 import signal
 import sys
 import tarfile
+import threading
 import time
 from pathlib import Path
 
@@ -375,16 +377,26 @@ def pack(data_dir: str | Path, out_dir: str | Path, name: str | None = None) -> 
     return archive, manifest
 
 
-def terminate_as_exit() -> None:
-    """Turn SIGTERM into SystemExit(143), so that ``finally`` clauses remove temporary files.
+@contextlib.contextmanager
+def terminate_as_exit():
+    """Within the block, SIGTERM raises SystemExit(143), so ``finally`` clauses remove
+    temporary files (a part file is kept on purpose: git-ignored, resumed by the next run).
 
-    A part file is kept on purpose (git-ignored, resumed by the next run).
+    The previous handler is restored afterwards; outside the main thread (where Python
+    cannot set handlers) nothing changes.
     """
 
     def _exit(signum, frame):
         raise SystemExit(128 + signum)
 
-    signal.signal(signal.SIGTERM, _exit)
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _exit)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _logging() -> None:
@@ -422,11 +434,11 @@ def fetch_command(argv: list[str]) -> int:
         url = url or config["wind"].get("url") or None
         dest = dest or Path(config["wind_dir"])
     dest = dest or Path("wind_data")
-    terminate_as_exit()
     try:
-        files = fetch(url, dest, ids=args.ids, manifest=args.manifest, retries=args.retries,
-                      timeout=args.timeout, split=args.split,
-                      sums_sha256=args.sums_sha256)  # fmt: skip
+        with terminate_as_exit():
+            files = fetch(url, dest, ids=args.ids, manifest=args.manifest, retries=args.retries,
+                          timeout=args.timeout, split=args.split,
+                          sums_sha256=args.sums_sha256)  # fmt: skip
     except FetchError as exc:
         print(f"fetch: {exc}", file=sys.stderr)
         return 1
