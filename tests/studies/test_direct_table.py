@@ -55,4 +55,5 @@ def test_the_verdict_reads_the_ratios_as_the_issue_says():
     ]
     text = _verdict(neither)
     assert "neither case holds" in text and "not above SAC's interval" in text
+    assert "Caveat" in text and "Caveat" not in _verdict(optimiser_capped)
     assert "incomplete" in _verdict([sac])

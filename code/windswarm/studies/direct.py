@@ -245,15 +245,17 @@ class Row:
     checkpoint_sha256: str = ""
 
 
-def build_rows(reps: int, seed: int) -> tuple[list[Row], list[dict], str]:
-    """Rows of every method with a record, the per-episode results and the instants."""
+def build_rows(reps: int, seed: int) -> tuple[list[Row], list[dict], str, list[str]]:
+    """Rows of every method with a record, the per-episode results, the instants and the
+    methods without a record (not run)."""
     base, fields, attrs = field_scores(RECORDS / "tracking.nc")
     when = " ".join(f"{t:g}" for t in instants(attrs))
-    rows, episodes = [], []
+    rows, episodes, missing = [], [], []
     for method in methods():
         nc = RECORDS / f"{method.name}.nc"
         side = RECORDS / f"{method.name}.reward.json"
         if not (nc.is_file() and side.is_file()):
+            missing.append(method.name)
             continue
         x, ids, _ = field_scores(nc)
         if not np.array_equal(ids, fields):
@@ -292,7 +294,7 @@ def build_rows(reps: int, seed: int) -> tuple[list[Row], list[dict], str]:
                         "mean_reward": float(reward[e]),
                     }
                 )
-    return rows, episodes, when
+    return rows, episodes, when, missing
 
 
 def _verdict(rows: list[Row]) -> str:
@@ -326,6 +328,12 @@ def _verdict(rows: list[Row]) -> str:
             + ("above SAC's interval (SAC is below the optimum of its own reward)."
                if better else "not above SAC's interval.")
         )  # fmt: skip
+    if sac is not None and best_reward.reward <= sac.reward_high:
+        lines.append(
+            "Caveat: within this budget the direct optimisation did not beat SAC on the "
+            "reward, so the reward optimum is not established and the rule below reads a "
+            "lower bound of it."
+        )
     if best_reward.ratio < 0.4:
         lines.append(
             "Reading (the issue's rule): the reward-optimal ratio is well below 0.5, so the "
@@ -347,7 +355,7 @@ def _verdict(rows: list[Row]) -> str:
 
 def write_table(reps: int, seed: int) -> None:
     """``direct_table.{md,csv}`` and ``episodes.csv`` under :data:`OUT`."""
-    rows, episodes, when = build_rows(reps, seed)
+    rows, episodes, when, missing = build_rows(reps, seed)
     OUT.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(asdict(rows[0])))
@@ -380,6 +388,8 @@ def write_table(reps: int, seed: int) -> None:
         "steps, per field, Student t over the fields (higher is better).",
         "",
         "**What it decides.** " + _verdict(rows),
+        "",
+        "Not run (no record): " + (", ".join(missing) or "none") + ".",
         "",
         "| method | optimiser | objective | error 10-60 s (m) | ratio to tracking only "
         "| mean reward | val. objective (selected batch) |",

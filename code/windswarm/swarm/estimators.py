@@ -105,7 +105,7 @@ class ResidualController(CompensationController):
 
     name = "residual"
     label = "Residual feedback (-g eps)"
-    gain_default = 0.9  # the paper-noise validation choice (runs/default/results/baselines)
+    gain_default = 0.98  # the paper-noise validation choice (runs/default/results/baselines)
 
     def __init__(self, gain: float | None = None) -> None:
         self.gain = self.gain_default if gain is None else float(gain)
@@ -146,7 +146,9 @@ class DecodedTracking(CompensationController):
 
     name = "decoded_tracking"
     label = "Decoded tracking (-g eps + h u_tt - q m v)"
-    defaults = (0.9, 3.0, 0.0)  # (g, h, q): see runs/default/results/baselines
+    # (g, h, q): the paper-noise validation choice for the position error; for the paper's
+    # reward it is (0.9, 0, 1) (runs/default/results/baselines/choices.csv)
+    defaults = (0.5, 5.0, 0.0)
 
     def __init__(
         self,
@@ -236,7 +238,7 @@ class LowPassObserver(DisturbanceObserver):
 
     name = "lowpass_observer"
     label = "Low-pass observer"
-    cutoff_default = 2.0  # Hz, the paper-noise validation choice
+    cutoff_default = 7.0  # Hz, the paper-noise validation choice (the grid's highest)
 
     def __init__(self, cutoff_hz: float | None = None) -> None:
         cutoff = self.cutoff_default if cutoff_hz is None else float(cutoff_hz)
