@@ -7,8 +7,9 @@ Two checks, each run once with the code of ``--old-commit`` (default 3642243, un
 in ``bench_sac.py``) and once with this checkout, each in its own process; or, with
 ``--against``, once with this checkout against the digests recorded in a JSON file
 (``--save`` writes this checkout's). ``same_numbers.json`` holds the digests of the kNN
-graph's total order (distance, then index): they differ from 3642243's where equal
-distances meet, in the noise-free case only (3642243 ordered ties as ``torch.topk``).
+graph's total order (distance, then index); with the old order of ties (``torch.topk``'s)
+the simulator's "no noise" case differs, where the lattice at each reset has equal
+distances (runs/default/benchmarks/same_numbers_knn_order.txt).
 
 - **Training.** Trains ``full`` and ``mlp_base`` (n = 25, k = 12) and ``residual_dob`` and
   ``full_prevcomp`` (n = 9, k = 8) for 2 400 transitions of 8 environments (960 updates of

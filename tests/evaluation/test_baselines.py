@@ -176,3 +176,22 @@ def test_the_workflow_lists_the_rows_and_levels_of_the_module():
     assert names["BASELINE_ROWS"] == list(baselines.ROW_NAMES)
     assert names["BASELINE_LEVELS"] == list(baselines.NOISE_LEVELS)
     assert ESTIMATORS == baselines.ROW_NAMES[3:]  # the ablation table's estimator block
+
+
+def test_the_figures_render_from_the_committed_results(tmp_path):
+    from windswarm.config import PROJECT_ROOT
+    from windswarm.plots import noise_sweep, residual_ratio
+
+    runs = PROJECT_ROOT / "runs" / "default"
+    table = runs / "figures" / "baselines_table.csv"
+    argv = ["--table", str(table), "--out", str(tmp_path / "noise_sweep.pdf")]
+    assert noise_sweep.main(argv) == 0
+    sweep = runs / "results" / "baselines" / "sweep.csv"
+    assert residual_ratio.main(["--sweep", str(sweep), "--out", str(tmp_path / "r.pdf")]) == 0
+    for name in ("noise_sweep.pdf", "noise_sweep.png", "r.pdf", "r.png"):
+        assert (tmp_path / name).stat().st_size > 5000, name
+    # the committed table holds every row at every level
+    rows = _read(table)
+    assert {(r["noise"], r["row"]) for r in rows} == {
+        (lv, r) for lv in baselines.NOISE_LEVELS for r in baselines.ROW_NAMES
+    }

@@ -146,7 +146,14 @@ def _default_train():
 
 def test_every_shipped_checkpoint_matches_the_default_profiles_train_section():
     profile = _default_train()
-    sidecars = sorted(SHIPPED.glob("*/seed*.json"))
+    from windswarm.agents.registry import MODELS
+
+    # the SAC models' sidecars (a drag predictor's has its own train section)
+    sidecars = [
+        p
+        for p in sorted(SHIPPED.glob("*/seed*.json"))
+        if json.loads(p.read_text()).get("model") in MODELS
+    ]
     assert len(sidecars) >= 29
     stale = {
         str(p.relative_to(SHIPPED)): ckpt.train_mismatch(

@@ -41,7 +41,10 @@ def main(argv: list[str] | None = None) -> int:
         ratio = np.array([float(r["ratio"]) for r in mine])
         order = np.argsort(gains)
         label = f"measured, {level.replace('_', '-')} noise"
-        ax.plot(gains[order], ratio[order], marker=marker, ms=3, color=color, lw=0.6, label=label)
+        open_ = dict(mfc="none", ms=5) if level == "paper" else dict(ms=3)  # under the mid line
+        ax.plot(
+            gains[order], ratio[order], marker=marker, color=color, lw=0.6, label=label, **open_
+        )
     ax.set(xlabel="gain g", ylabel="error ratio to tracking only", xlim=(0, 1), ylim=(0, None))
     ax.set_title("validation fields, 10-60 s position error", fontsize=6)
     ax.legend(fontsize=6, frameon=False)

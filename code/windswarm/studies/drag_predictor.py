@@ -330,6 +330,7 @@ def main(argv: list[str] | None = None) -> int:
             results["checkpoints"][str(path)] = ckpt.sha256_file(path)
     extrapolating = resolve_controller("extrapolating", "--method")()
     results.update(
+        split=args.split,
         episodes=cfg.episodes,
         n=cfg.n,
         k=cfg.k,
