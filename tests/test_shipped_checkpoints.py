@@ -28,8 +28,9 @@ from windswarm.swarm import SwarmConfig, SwarmEnv, rollout
 from windswarm.training.checkpoint import load_controller
 from windswarm.wind import WindBank
 from windswarm.wind.config import WindConfig
-from windswarm.wind.dataset import field_path, verify_directory, write_field
+from windswarm.wind.dataset import field_path, write_field
 from windswarm.wind.generate import simulate_field
+from windswarm.wind.verify import verify_wind
 
 CHECKPOINTS = PROJECT_ROOT / "checkpoints"
 REFERENCE = json.loads((CHECKPOINTS / "reference_eval.json").read_text())
@@ -56,7 +57,7 @@ def regenerated_test_field(tmp_path_factory):
 
 def test_regenerated_default_field_matches_the_committed_index(regenerated_test_field, capsys):
     _, field_id, data_dir = regenerated_test_field
-    assert verify_directory(data_dir, ids=[field_id]) == []
+    assert verify_wind(data_dir, ids=[field_id]).all_problems() == []
     args = ["verify", str(data_dir), "--ids", str(field_id), "--checkpoints", str(CHECKPOINTS)]
     assert cli(args) == 0
 

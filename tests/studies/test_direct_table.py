@@ -10,9 +10,11 @@ from windswarm.training.direct import DirectConfig, _parser
 
 
 def _row(name: str, optimiser: str, objective: str, ratio: float, reward: float) -> Row:
+    vs_sac = reward + 0.46  # SAC full's reward in these tests: -0.46
     return Row(
         name, name, "full", objective, optimiser, 0.2, 0.18, 0.22,
         ratio, ratio - 0.01, ratio + 0.01, reward, reward - 0.01, reward + 0.01,
+        vs_sac, vs_sac - 0.02, vs_sac + 0.02,
     )  # fmt: skip
 
 
@@ -41,7 +43,7 @@ def test_the_verdict_reads_the_ratios_as_the_issue_says():
     ]
     text = _verdict(optimiser_capped)
     assert "well below 0.5, so the optimiser" in text
-    assert "above SAC's interval" in text and "not above" not in text
+    assert "above SAC's (SAC is below" in text and "not above" not in text
     reward_capped = [
         sac,
         _row("a", "APG (BPTT)", "reward", 0.51, -0.40),
@@ -54,6 +56,6 @@ def test_the_verdict_reads_the_ratios_as_the_issue_says():
         _row("b", "CMA-ES", "position", 0.45, -1),
     ]
     text = _verdict(neither)
-    assert "neither case holds" in text and "not above SAC's interval" in text
+    assert "neither case holds" in text and "not above SAC's." in text
     assert "Caveat" in text and "Caveat" not in _verdict(optimiser_capped)
     assert "incomplete" in _verdict([sac])

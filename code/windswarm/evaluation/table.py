@@ -435,7 +435,8 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         "error at 0 s is 0; the paper's 0 s values are not, for reasons the paper does not "
         "give.",
         "- Our Re is that of our winds, bounded to 15 m/s as the paper states; the authors' "
-        "fields were not rescaled, hence their larger Re (docs/findings.md).",
+        "fields were not rescaled and their forcing was stronger, hence their larger Re "
+        "(docs/studies.md).",
         "- The error is averaged over all robots of the team (the authors' ablation script "
         "used the 9 interior robots of the 5 x 5 grid).",
     ]

@@ -239,6 +239,10 @@ class Row:
     reward: float
     reward_low: float
     reward_high: float
+    reward_vs_sac: float = float("nan")
+    """Mean reward minus SAC full's, paired over the fields (positive: above SAC's)."""
+    reward_vs_sac_low: float = float("nan")
+    reward_vs_sac_high: float = float("nan")
     val_objective: float = float("nan")
     selected_batch: int = -1
     checkpoint: str = ""
@@ -251,6 +255,7 @@ def build_rows(reps: int, seed: int) -> tuple[list[Row], list[dict], str, list[s
     base, fields, attrs = field_scores(RECORDS / "tracking.nc")
     when = " ".join(f"{t:g}" for t in instants(attrs))
     rows, episodes, missing = [], [], []
+    sac_per_field = None  # SAC full's per-field rewards, for the paired comparison
     for method in methods():
         nc = RECORDS / f"{method.name}.nc"
         side = RECORDS / f"{method.name}.reward.json"
@@ -264,6 +269,8 @@ def build_rows(reps: int, seed: int) -> tuple[list[Row], list[dict], str, list[s
         reward = np.asarray(rec["reward"])
         per_field = metrics.cluster_means(reward[None], np.asarray(rec["field_id"]))
         r_mean, r_low, r_high = (float(v) for v in metrics.t_interval(per_field))
+        if method.name == "sac_full":
+            sac_per_field = per_field
         ratio = (
             (1.0, 1.0, 1.0) if method.name == "tracking" else ratio_interval(x, base, reps, seed)
         )
@@ -271,6 +278,9 @@ def build_rows(reps: int, seed: int) -> tuple[list[Row], list[dict], str, list[s
             method.name, method.label, method.policy, method.objective, method.optimiser,
             *interval(x, reps, seed), *ratio, r_mean, r_low, r_high,
         )  # fmt: skip
+        if sac_per_field is not None:
+            diff = metrics.t_interval(per_field - sac_per_field)
+            row.reward_vs_sac, row.reward_vs_sac_low, row.reward_vs_sac_high = map(float, diff)
         if method.checkpoint:
             side_ck = json.loads(ckpt.sidecar_path(method.checkpoint).read_text())
             row.checkpoint = method.checkpoint
@@ -319,20 +329,21 @@ def _verdict(rows: list[Row]) -> str:
         f"[{best_position.ratio_low:.2f}, {best_position.ratio_high:.2f}] ({best_position.label}, "
         f"{best_position.optimiser}), at a reward of {best_position.reward:.3f}."
     ]
+    better = best_reward.reward_vs_sac_low > 0
     if sac is not None:
-        better = best_reward.reward > sac.reward_high
         lines.append(
-            f"SAC's full model scores a reward of {sac.reward:.3f} [{sac.reward_low:.3f}, "
-            f"{sac.reward_high:.3f}] and a ratio of {sac.ratio:.2f}: the direct optimum of the "
-            "same reward is "
-            + ("above SAC's interval (SAC is below the optimum of its own reward)."
-               if better else "not above SAC's interval.")
+            f"SAC's full model scores a reward of {sac.reward:.3f} and a ratio of "
+            f"{sac.ratio:.2f}; the best direct reward minus SAC's, paired over the fields, is "
+            f"{best_reward.reward_vs_sac:+.3f} [{best_reward.reward_vs_sac_low:+.3f}, "
+            f"{best_reward.reward_vs_sac_high:+.3f}]: "
+            + ("above SAC's (SAC is below the optimum of its own reward)."
+               if better else "not above SAC's.")
         )  # fmt: skip
-    if sac is not None and best_reward.reward <= sac.reward_high:
+    if sac is not None and not better:
         lines.append(
-            "Caveat: within this budget the direct optimisation did not beat SAC on the "
-            "reward, so the reward optimum is not established and the rule below reads a "
-            "lower bound of it."
+            "Caveat: within this budget the direct optimisation is not above SAC on the "
+            "reward beyond the paired interval, so the reward optimum is not established and "
+            "the rule below reads a lower bound of it."
         )
     if best_reward.ratio < 0.4:
         lines.append(
