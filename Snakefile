@@ -6,6 +6,11 @@
 #   snakemake --cores 2 --configfile config/smoke.yaml all    # CI-sized run
 #   snakemake --cores 2 figures/re_evolution.pdf              # one figure and what it needs
 
+from snakemake.utils import min_version
+
+
+min_version("9.0")
+
 
 report: "report/workflow.rst"
 
