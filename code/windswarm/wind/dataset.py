@@ -37,7 +37,7 @@ import xarray as xr
 from windswarm.integrity import SUMS_NAME, atomic_to_netcdf, atomic_write_text, file_sha256
 from windswarm.wind.config import AIR_DENSITY, AIR_DYNAMIC_VISCOSITY, WindConfig
 from windswarm.wind.generate import FieldResult
-from windswarm.wind.release import provenance_attrs
+from windswarm.wind.release import COVERAGE_CONTENT_TYPE, custom_attrs, is_release, provenance_attrs
 
 DATA_VARIABLES = ("u", "v", "p", "vorticity", "reynolds_number")
 HASHED_VARIABLES = ("time", "y", "x") + DATA_VARIABLES
@@ -131,6 +131,12 @@ def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
         **provenance_attrs(),
         **params,
     }
+    if not is_release(cfg, result.field_id):
+        # release 2's files keep their attributes (SHA256SUMS pins their bytes); every other
+        # file says what made it and carries the rest of ACDD-1.3 (windswarm.wind.release)
+        ds.attrs.update(custom_attrs(cfg, result.field_id, result.time))
+        for name, kind in COVERAGE_CONTENT_TYPE.items():
+            ds[name].attrs["coverage_content_type"] = kind
     return ds
 
 

@@ -20,10 +20,21 @@ from any mirror (and, through it, ``index.csv``, ``fingerprints.nc4`` and every 
 .. autosummary::
 
    provenance_attrs
+   is_release
+   custom_attrs
    upload_metadata
 """
 
 from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import json
+from dataclasses import fields, replace
+
+import numpy as np
+
+from windswarm.wind.config import WindConfig
 
 DATASET_VERSION = "2"
 """Release of the wind dataset (ACDD ``product_version``)."""
@@ -83,3 +94,104 @@ def provenance_attrs() -> dict[str, str]:
         "windswarm_commit": WINDSWARM_COMMIT,
         "data_card": DATA_CARD,
     }
+
+
+# -- release files and custom files --------------------------------------------------------
+# A release file is one that the release's wind configuration makes: WindConfig() (the default
+# profile's wind section) and an id below its n_fields. Its attributes are frozen with its bytes
+# (SHA256SUMS), so the attributes below go only to every other file (smoke, custom, a 61st
+# seed), which must not pass for a release file. From release 3 on they go to all files.
+NAMING_AUTHORITY = "windswarm"
+"""ACDD ``naming_authority`` of the ``id`` of files that are not release files (no domain is
+claimed: the dataset has no published home yet)."""
+INSTITUTION = "the windswarm contributors (reproduction of Patino et al., IEEE RA-L 2023)"
+"""ACDD ``institution``."""
+STANDARD_NAME_VOCABULARY = "CF Standard Name Table v93"
+"""The table the ``standard_name`` attributes are from (the one cchecker 6.1 checks)."""
+COVERAGE_CONTENT_TYPE = {
+    "u": "modelResult", "v": "modelResult", "p": "modelResult", "vorticity": "modelResult",
+    "reynolds_number": "modelResult", "time": "coordinate", "time_s": "coordinate",
+    "y": "coordinate", "x": "coordinate",
+}  # fmt: skip
+"""ISO 19115-1 ``coverage_content_type`` of each variable (ACDD, custom files)."""
+
+
+def is_release(cfg: WindConfig, field_id: int) -> bool:
+    """Whether field ``field_id`` of ``cfg`` is a file of this release (same wind parameters
+    as the release's, up to where the files come from, and an id of the release)."""
+    same = replace(cfg, source="generate", url="") == WindConfig()
+    return same and 0 <= field_id < cfg.n_fields
+
+
+def _differences(cfg: WindConfig) -> list[str]:
+    """``key=value`` of the parameters where ``cfg`` differs from the release's."""
+    release = WindConfig()
+    return [
+        f"{f.name}={getattr(cfg, f.name)!r}"
+        for f in fields(WindConfig)
+        if f.name not in ("source", "url") and getattr(cfg, f.name) != getattr(release, f.name)
+    ]
+
+
+def custom_attrs(cfg: WindConfig, field_id: int, time_s: np.ndarray) -> dict[str, str]:
+    """Global attributes that label a file that is not a release file, and complete its ACDD.
+
+    Parameters
+    ----------
+    cfg
+        The wind configuration that made the file.
+    field_id
+        Id of the field.
+    time_s
+        Stored times, s from the episode start (its first, last and step go to
+        ``time_coverage_*``).
+
+    Returns
+    -------
+    dict
+        Strings only; deterministic (no wall clock, no path), so a regenerated file keeps its bytes.
+    """
+    diff = _differences(cfg)
+    params = {f.name: getattr(cfg, f.name) for f in fields(WindConfig)}
+    params.pop("source"), params.pop("url")
+    digest = hashlib.sha256(json.dumps(params, sort_keys=True).encode()).hexdigest()[:12]
+    what = (
+        f"parameters that differ from release {DATASET_VERSION}: {', '.join(diff)}"
+        if diff
+        else f"release {DATASET_VERSION}'s parameters, but id {field_id} is not one of its "
+        f"{cfg.n_fields} fields"
+    )
+    t = np.asarray(time_s, dtype=float)
+    return {
+        "product_version": f"custom (not a file of release {DATASET_VERSION})",
+        "source": (
+            "windswarm generate-wind (fluidsim ns2d, windswarm.wind.generate) with a custom "
+            f"wind configuration, {what}; not a release file: check it with its own index, "
+            "not the release's SHA256SUMS"
+        ),
+        "id": f"windswarm-wind-custom-{digest}-{field_id:03d}",
+        "naming_authority": NAMING_AUTHORITY,
+        "institution": INSTITUTION,
+        "creator_type": "group",
+        "creator_institution": INSTITUTION,
+        "project": "windswarm",
+        "standard_name_vocabulary": STANDARD_NAME_VOCABULARY,
+        # CF time of the files is seconds since a nominal epoch (dataset.NOMINAL_EPOCH)
+        "time_coverage_start": _iso(t[0]),
+        "time_coverage_end": _iso(t[-1]),
+        "time_coverage_duration": f"PT{t[-1] - t[0]:g}S",
+        "time_coverage_resolution": f"PT{cfg.frame_period:g}S",
+        "comment": (
+            "The time coverage is on the files' nominal epoch 2000-01-01: only time "
+            "differences are meaningful. The dataset has no CF standard name for the Reynolds "
+            "number; date_created is the generator release's date, not the wall clock (files "
+            "are byte-reproducible)."
+        ),
+    }
+
+
+def _iso(seconds: float) -> str:
+    """ISO 8601 instant of ``seconds`` after the nominal epoch 2000-01-01T00:00:00Z."""
+    epoch = dt.datetime(2000, 1, 1, tzinfo=dt.UTC)
+    instant = epoch + dt.timedelta(seconds=round(float(seconds), 6))
+    return instant.isoformat(timespec="milliseconds").replace("+00:00", "Z")
