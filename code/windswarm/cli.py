@@ -26,6 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "verify": ("windswarm.wind.commands:verify", "check files against index and SHA256SUMS"),
     "fetch": ("windswarm.wind.fetch:fetch_command", "download the canonical wind files"),
     "pack": ("windswarm.wind.fetch:pack_command", "wind release archive and its manifest"),
+    "export-zarr": ("windswarm.wind.zarrstore:export_zarr_command", "a split as one Zarr store"),
     "wind-stats": ("windswarm.wind.catalog:statistics_command", "wind statistics for ML"),
     "plot-re-evolution": ("windswarm.plots.re_evolution:main", "figures/re_evolution.pdf"),
     "plot-wind-snapshots": ("windswarm.plots.wind_snapshots:main", "figures/wind_snapshots.pdf"),
@@ -109,6 +110,12 @@ DETAILS: dict[str, tuple[str, str]] = {
         "the release archive (wind files, index.csv, SHA256SUMS, data card; fixed owners and "
         "times, so the same files give the same archive) and its sha256 manifest.",
         "windswarm pack wind_data --out dist",
+    ),
+    "export-zarr": (
+        "Write the fields of a wind folder (all, --split or --ids) as one consolidated Zarr "
+        "store with a leading field dimension, which plain xarray opens lazily without dask "
+        "(xr.open_zarr). Needs zarr; the netCDF files stay the release.",
+        "windswarm export-zarr wind_data --split test --out winds_test.zarr",
     ),
     "wind-stats": (
         "Mean, standard deviation, minimum and maximum of u, v, p, vorticity and the speed "

@@ -110,3 +110,37 @@ def test_a_field_level_interval_needs_two_fields():
     x = np.random.default_rng(11).normal(size=(1, 4))
     with pytest.raises(ValueError, match="needs >= 2 fields"):
         bootstrap.interval_estimates({"m": x}, "mean", 10, 0, clusters=np.zeros(4, int))
+
+
+def test_crossed_interval_with_only_a_seed_effect_is_the_t_interval_over_seeds():
+    # x_sf = 0.5 y_f + a_s: no field or interaction term left in d = x - R y, so the
+    # crossed model's variance is the seeds' alone, with S - 1 degrees of freedom
+    from scipy import stats
+
+    rng = np.random.default_rng(3)
+    y = rng.uniform(0.3, 0.6, size=10)
+    a = np.array([-0.02, 0.005, 0.015])  # zero mean: the ratio is 0.5 exactly
+    x = 0.5 * y[None, :] + a[:, None]
+    ratio, low, high, dof = bootstrap.crossed_ratio_interval(x, y)
+    d_seed = (x - ratio * y[None, :]).mean(axis=1)
+    half = stats.t.ppf(0.975, 2) * d_seed.std(ddof=1) / np.sqrt(3) / y.mean()
+    assert ratio == pytest.approx(x.mean() / y.mean())
+    assert dof == pytest.approx(2.0)
+    assert (high - low) / 2 == pytest.approx(half, rel=1e-9)
+
+
+def test_crossed_interval_is_wider_than_the_seed_bootstrap_when_seeds_differ():
+    rng = np.random.default_rng(4)
+    y = rng.uniform(0.3, 0.6, size=10)
+    x = 0.6 * y[None, :] * (1 + np.array([-0.03, 0.0, 0.03])[:, None])
+    x = x + rng.normal(0, 0.002, size=x.shape)
+    _, low, high, _ = bootstrap.crossed_ratio_interval(x, y)
+    _, boot = bootstrap.ratio_ci(
+        x, y[None, :], metrics.aggregate_mean, 4000, np.random.default_rng(0)
+    )
+    assert high - low > boot[1] - boot[0]
+
+
+def test_crossed_interval_refuses_one_seed():
+    with pytest.raises(ValueError, match="S >= 2"):
+        bootstrap.crossed_ratio_interval(np.ones((1, 5)), np.ones(5))

@@ -134,7 +134,8 @@ def test_files_record_their_release_and_plain_seconds(small_wind_dir):
         assert u.shape == (ds.sizes["y"], ds.sizes["x"])
         attrs = ds.attrs
     assert attrs["date_created"] == release.DATE_CREATED
-    assert attrs["product_version"] == release.DATASET_VERSION
+    # a small custom field is labelled as not a release file (tests/wind/test_metadata.py)
+    assert attrs["product_version"] == f"custom (not a file of release {release.DATASET_VERSION})"
     assert attrs["windswarm_version"] == release.WINDSWARM_VERSION
     assert attrs["windswarm_commit"] == release.WINDSWARM_COMMIT
     assert "wind_data/README.md" in attrs["data_card"]

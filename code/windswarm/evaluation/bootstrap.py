@@ -29,6 +29,7 @@ drawn before any work, so the result does not depend on how the work is chunked.
    bootstrap_replicates   the statistic on each resampled block
    bootstrap_ci           point estimate and percentile interval
    ratio_ci               ratio of two methods' statistics, paired over episodes
+   crossed_ratio_interval ratio with a seed x field random-effects interval (few seeds)
    choose_estimator       mean, or IQM where every learned method has >= 3 seeds
    interval_estimates     rliable-style estimates for a dict of methods
    Estimate
@@ -264,3 +265,57 @@ def n_seeds_of(score_dict: Mapping[str, np.ndarray], learned: Iterable[str]) -> 
     """Seeds of the learned methods in ``score_dict`` (input of :func:`choose_estimator`)."""
     learned = set(learned)
     return {name: np.shape(s)[0] for name, s in score_dict.items() if name in learned}
+
+
+def crossed_ratio_interval(
+    numerator: np.ndarray, denominator: np.ndarray, confidence: float = 0.95
+) -> tuple[float, float, float, float]:
+    """Ratio of means with a crossed seed x field random-effects interval.
+
+    The bootstrap above redraws the seeds as whole checkpoints, and with 3 seeds its
+    percentiles understate the seed-to-seed spread (a 3-point resample has a variance
+    (S - 1) / S too small and few distinct values). This interval models the score of seed
+    s in field f as mu + a_s + b_f + e_sf with independent seed and field effects and
+    takes the variance of the grand mean from the two-way ANOVA mean squares,
+    ``(MS_seed + MS_field - MS_resid) / (S F)``, with Satterthwaite's degrees of freedom.
+    The ratio is linearised about its point value, ``d_sf = x_sf - R y_f``, where the
+    denominator ``y`` is one deterministic method (a classical controller) in every field.
+
+    Parameters
+    ----------
+    numerator : array, shape (S, F)
+        Field means of one learned method, one row per training seed, m.
+    denominator : array, shape (F,) or (1, F)
+        Field means of the reference method, m.
+    confidence : float
+
+    Returns
+    -------
+    ratio, low, high : float
+        Dimensionless.
+    dof : float
+        Satterthwaite degrees of freedom of the interval.
+    """
+    from scipy import stats
+
+    x = np.asarray(numerator, dtype=np.float64)
+    y = np.asarray(denominator, dtype=np.float64).reshape(-1)
+    if x.ndim != 2 or x.shape[0] < 2 or x.shape[1] < 2 or x.shape[1] != y.size:
+        raise ValueError(
+            f"need (S >= 2, F >= 2) numerator and (F,) denominator: {x.shape}, {y.shape}"
+        )
+    n_seeds, n_fields = x.shape
+    ratio = x.mean() / y.mean()
+    d = x - ratio * y[None, :]
+    grand, seed_means, field_means = d.mean(), d.mean(axis=1), d.mean(axis=0)
+    ms_seed = n_fields * ((seed_means - grand) ** 2).sum() / (n_seeds - 1)
+    ms_field = n_seeds * ((field_means - grand) ** 2).sum() / (n_fields - 1)
+    resid = d - seed_means[:, None] - field_means[None, :] + grand
+    df_resid = (n_seeds - 1) * (n_fields - 1)
+    ms_resid = (resid**2).sum() / df_resid
+    combined = max(ms_seed + ms_field - ms_resid, ms_resid)  # a variance is never negative
+    dof = combined**2 / (
+        ms_seed**2 / (n_seeds - 1) + ms_field**2 / (n_fields - 1) + ms_resid**2 / df_resid
+    )
+    half = stats.t.ppf((1 + confidence) / 2, dof) * np.sqrt(combined / (n_seeds * n_fields))
+    return float(ratio), float(ratio - half / y.mean()), float(ratio + half / y.mean()), float(dof)
