@@ -149,7 +149,13 @@ BASELINE_DIR = CONFIG_DIR.parent / "runs" / "default" / "results" / "baselines"
 if BASELINE_DIR.is_relative_to(Path.cwd()):
     BASELINE_DIR = BASELINE_DIR.relative_to(Path.cwd())
 BASELINE_LEVELS = ["paper", "mid", "as_run"]
-BASELINE_ROWS = ["tracking", "oracle", "observer", "residual", "decoded_tracking_reward"]
+BASELINE_ROWS = [
+    "tracking",
+    "oracle",
+    "observer",
+    "residual",
+    "decoded_tracking_reward",
+]
 BASELINE_ROWS += ["decoded_tracking_position", "extrapolating", "lowpass_observer"]
 BASELINE_ROWS += ["fused_observer"]
 ESTIMATOR_ROWS = BASELINE_ROWS[3:]
@@ -160,7 +166,9 @@ def baseline_results(levels=BASELINE_LEVELS, rows=BASELINE_ROWS):
 
 
 # the tuned estimators join the ablation table when the profile runs the paper's noise
-NOISE = tuple(config["swarm"][f"noise_{q}"] for q in ("position", "velocity", "pressure"))
+NOISE = tuple(
+    config["swarm"][f"noise_{q}"] for q in ("position", "velocity", "pressure")
+)
 ABLATION_TABLE = ABLATION + (
     baseline_results(["paper"], ESTIMATOR_ROWS) if NOISE == (0.001, 0.001, 0.1) else []
 )

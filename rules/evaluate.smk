@@ -36,7 +36,9 @@ rule evaluate_baselines:
         eval_winds(),
         choices=f"{BASELINE_DIR}/choices.csv",
     output:
-        nc=expand(f"{RESULTS}/eval/baselines/{{{{level}}}}/{{row}}.nc", row=BASELINE_ROWS),
+        nc=expand(
+            f"{RESULTS}/eval/baselines/{{{{level}}}}/{{row}}.nc", row=BASELINE_ROWS
+        ),
     log:
         f"{RESULTS}/logs/evaluate_baselines/{{level}}.log",
     params:

@@ -16,8 +16,8 @@ rule generate_wind:
     params:
         config=PROFILE,
     shell:
-        "OMP_NUM_THREADS=1 windswarm generate-wind --config {params.config} --id {wildcards.id}"
-        " --out {output.nc} > {log} 2>&1"
+        "OMP_NUM_THREADS=1 windswarm generate-wind --config {params.config:q} --id {wildcards.id}"
+        " --out {output.nc:q} > {log:q} 2>&1"
 
 
 if WIND.source == "fetch":
@@ -40,7 +40,7 @@ if WIND.source == "fetch":
             data_dir=lambda w, output: os.path.dirname(output.nc),
         shell:
             "windswarm fetch --ids {wildcards.id} --url {params.url:q}"
-            " --dest {params.data_dir} > {log} 2>&1"
+            " --dest {params.data_dir:q} > {log:q} 2>&1"
 
     ruleorder: fetch_wind > generate_wind
 
@@ -61,7 +61,7 @@ if RECORDED_INDEX:
         params:
             data_dir=lambda w, input: os.path.dirname(input.index),
         shell:
-            "windswarm index-wind {input.nc} --data-dir {params.data_dir} > {output} 2> {log}"
+            "windswarm index-wind {input.nc:q} --data-dir {params.data_dir:q} > {output:q} 2> {log:q}"
 
 else:
 
@@ -78,7 +78,7 @@ else:
         params:
             data_dir=lambda w, output: os.path.dirname(output.index),
         shell:
-            "windswarm index-wind {input} --data-dir {params.data_dir} > {log} 2>&1"
+            "windswarm index-wind {input:q} --data-dir {params.data_dir:q} > {log:q} 2>&1"
 
 
 rule verify_wind:
@@ -95,7 +95,7 @@ rule verify_wind:
     params:
         data_dir=lambda w, input: os.path.dirname(input.index),
     shell:
-        "windswarm verify {params.data_dir} > {output} 2> {log}"
+        "windswarm verify {params.data_dir:q} > {output:q} 2> {log:q}"
 
 
 rule verify_wind_field:
@@ -115,7 +115,7 @@ rule verify_wind_field:
     params:
         data_dir=lambda w, input: os.path.dirname(input.index),
     shell:
-        "windswarm verify {params.data_dir} --ids {wildcards.id} > {output} 2> {log}"
+        "windswarm verify {params.data_dir:q} --ids {wildcards.id} > {output:q} 2> {log:q}"
 
 
 rule plot_re_evolution:
@@ -135,7 +135,7 @@ rule plot_re_evolution:
     params:
         data_dir=lambda w, input: os.path.dirname(input.index),
     shell:
-        "windswarm plot-re-evolution --data-dir {params.data_dir} --out {output} > {log} 2>&1"
+        "windswarm plot-re-evolution --data-dir {params.data_dir:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule plot_wind_snapshots:
@@ -152,7 +152,7 @@ rule plot_wind_snapshots:
     log:
         f"{RESULTS}/logs/plot_wind_snapshots.log",
     shell:
-        "windswarm plot-wind-snapshots --wind {input.nc} --out {output} > {log} 2>&1"
+        "windswarm plot-wind-snapshots --wind {input.nc:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule wind_stage:

@@ -291,10 +291,6 @@ def test_a_smoke_checkpoint_under_the_default_profile_names_the_profiles(tmp_pat
     assert "--allow-train-mismatch" in message
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="needs swarm/config.py IMPORT_PATH to take a .py path with spaces (issue 26, item 6)",
-)
 def test_a_controller_file_at_a_path_with_a_space_is_evaluated(tmp_path, small_wind_dir, capsys):
     # before: "--method = '/abs path/with space/ctrls.py:Class': unknown, choose one of ..."
     folder = tmp_path / "my controllers é"

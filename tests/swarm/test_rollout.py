@@ -89,3 +89,16 @@ def test_rollout_command_runs_a_controller_of_your_own(small_wind_dir, tmp_path,
         assert float(abs(ds["compensation"]).max()) > 0  # it compensates
     assert rollout_command([*argv, "--controller", "pidd"]) == 2
     assert "swarm.controller = 'pidd': unknown" in capsys.readouterr().err
+
+
+def test_package_rollout_is_the_function_whatever_was_imported_first():
+    # the lazy package and its same-named submodule: the name must stay the function
+    import subprocess
+    import sys
+
+    code = (
+        "from windswarm.swarm.rollout import rollout as f\n"
+        "from windswarm.swarm import rollout\n"
+        "assert rollout is f and callable(rollout), rollout\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

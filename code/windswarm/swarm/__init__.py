@@ -45,6 +45,9 @@ the host in NumPy and numba; the tensors it hands out are on the device of the W
    commands      ``windswarm rollout``
 """
 
+import sys
+import types
+
 from windswarm.swarm.config import NOISE_PRESETS, SwarmConfig
 
 # the simulator's names load on first use (torch, numba), so that `SwarmConfig` and
@@ -66,7 +69,6 @@ _LAZY = {
     ),
     **dict.fromkeys(["Observation", "StepInfo", "SwarmEnv"], "windswarm.swarm.env"),
     "knn": "windswarm.swarm.graph",
-    "rollout": "windswarm.swarm.rollout",
     "load_wind_split": "windswarm.swarm.winds",
 }
 
@@ -77,6 +79,23 @@ def __getattr__(name: str):
 
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+class _Package(types.ModuleType):
+    # The function rollout shares its name with its module, and importing the module sets
+    # the package's attribute to the module: this property keeps it the function.
+    @property
+    def rollout(self):
+        from windswarm.swarm.rollout import rollout
+
+        return rollout
+
+    @rollout.setter
+    def rollout(self, module) -> None:
+        pass
+
+
+sys.modules[__name__].__class__ = _Package
 
 
 __all__ = [

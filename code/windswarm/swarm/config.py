@@ -46,7 +46,8 @@ BUILTIN_CONTROLLERS = (
     "fused_observer",
 )
 # a controller of your own: "package.module:Class" or "path/to/file.py:Class"
-IMPORT_PATH = re.compile(r"^(?P<module>[^:\s]+):(?P<attr>[A-Za-z_][A-Za-z0-9_]*)$")
+# a dotted module, or a .py file whose path may hold spaces
+IMPORT_PATH = re.compile(r"^(?P<module>[^:\s]+|[^:]+\.py):(?P<attr>[A-Za-z_][A-Za-z0-9_]*)$")
 
 # (position m, velocity m/s, pressure Pa) standard deviations of the sensor noise
 NOISE_PRESETS: dict[str, tuple[float, float, float]] = {

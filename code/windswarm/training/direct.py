@@ -646,7 +646,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"wrote {len(snapshots)} snapshots to {snap_path}", flush=True)
         if args.stage == "train":
             return 0
-    record = torch.load(snap_path, weights_only=False)
+    record = torch.load(snap_path, weights_only=True)
     if record["config"] != dataclasses.asdict(dcfg):
         print(
             f"windswarm.training.direct: {snap_path} was trained with other settings: "
