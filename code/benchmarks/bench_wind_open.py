@@ -8,8 +8,8 @@ Three ways, none with dask:
 - ``windswarm.wind.open_dataset`` stacks the files' variables behind a lazy indexer: opening
   reads only the headers, and ``ds["u"].isel(time=k)`` reads one frame of each file;
 - ``xr.open_zarr`` of the consolidated store that ``windswarm export-zarr`` writes (made
-  here first, its seconds printed, unless ``--zarr`` names an existing one): plain xarray,
-  lazily indexed, one metadata read to open;
+  here first in a subprocess, its seconds printed, unless ``--zarr`` names an existing
+  one): plain xarray, lazily indexed, one metadata read to open;
 - ``xr.concat`` of the opened files: plain xarray without dask has no lazy concatenation,
   so it loads every array.
 
@@ -26,6 +26,8 @@ import gc
 import json
 import os
 import resource
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -101,11 +103,11 @@ def main() -> None:
     result = {"fields": ids, "bytes_on_disk": sizes, "load_average": os.getloadavg()}
     with tempfile.TemporaryDirectory(dir=args.data_dir.parent) as tmp:
         store = args.zarr
-        if store is None:
-            from windswarm.wind.zarrstore import export_zarr
-
-            start = time.perf_counter()
-            store = export_zarr(args.data_dir, Path(tmp) / "winds.zarr", ids=ids)
+        if store is None:  # in another process, so that its memory is not in the peaks below
+            store, start = Path(tmp) / "winds.zarr", time.perf_counter()
+            cmd = [sys.executable, "-m", "windswarm", "export-zarr", str(args.data_dir)]
+            ids_arg = ["--ids", *map(str, ids)]
+            subprocess.run(cmd + ids_arg + ["--out", str(store)], check=True, capture_output=True)
             result["zarr_export_s"] = time.perf_counter() - start
         result["zarr_bytes"] = sum(p.stat().st_size for p in store.rglob("*") if p.is_file())
         # the lazy ways first: their peak memory is not hidden by the concat's

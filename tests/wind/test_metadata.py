@@ -23,7 +23,7 @@ from windswarm.wind.config import WindConfig
 from windswarm.wind.dataset import field_path, to_dataset
 from windswarm.wind.generate import SOURCE_KEYS, FieldResult
 
-ACDD_ADDED = ("id", "naming_authority", "institution", "time_coverage_start", "project")
+ACDD_ADDED = ("id", "naming_authority", "institution", "time_coverage_start", "acknowledgement")
 
 
 def run_checker(path, test: str, tmp_path) -> dict:

@@ -715,7 +715,7 @@ def _resume(
     if "replay" in state:  # one file holds the whole resume state
         rb.load_state_dict(state["replay"])
     else:  # a resume state saved before the replay moved into it
-        rb.load_state_dict(torch.load(replay_path, map_location=rng.device, weights_only=False))
+        rb.load_state_dict(torch.load(replay_path, map_location=rng.device, weights_only=True))
     counters = dict(state["counters"])
     row = dict(counters.pop("row", {}))
     t = replace(Counters(next_log=cfg.log_every), **counters)

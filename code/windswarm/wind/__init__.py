@@ -10,6 +10,7 @@
    catalog    the dataset (or a split) as one lazy xarray.Dataset; normalisation statistics
    fetch      download a release (checked, resumed) with its manifests; pack a release
    release    provenance attributes and the download address of a dataset release
+   zarrstore  a split as one consolidated Zarr store for plain xarray (``export_zarr``)
    commands   the ``windswarm generate-wind | index-wind | verify`` commands
 
 This package is the light reader: importing it and using :func:`open_field`,
@@ -49,6 +50,13 @@ def verify_wind(data_dir, ids=None, deep=True, present=False):
     return _verify(data_dir, ids=ids, deep=deep, present=present)
 
 
+def export_zarr(data_dir, out, split=None, ids=None):
+    """Write the fields of ``data_dir`` as one Zarr store (needs zarr; :mod:`.zarrstore`)."""
+    from windswarm.wind.zarrstore import export_zarr as _export
+
+    return _export(data_dir, out, split=split, ids=ids)
+
+
 def fetch(url=None, dest="wind_data", ids=None, split=None, **kwargs):
     """Download a release's files and manifests into ``dest`` (see :mod:`.fetch`)."""
     from windswarm.wind.fetch import fetch as _fetch
@@ -79,6 +87,7 @@ __all__ = [
     "split_ids",
     "verify_wind",
     "fetch",
+    "export_zarr",
     "interp_periodic",
     "kinetic_energy",
     "energy_spectrum",

@@ -175,6 +175,7 @@ def custom_attrs(cfg: WindConfig, field_id: int, time_s: np.ndarray) -> dict[str
         "creator_type": "group",
         "creator_institution": INSTITUTION,
         "project": "windswarm",
+        "acknowledgement": "Simulated with fluidsim and fluidfft (https://fluidsim.readthedocs.io).",
         "standard_name_vocabulary": STANDARD_NAME_VOCABULARY,
         # CF time of the files is seconds since a nominal epoch (dataset.NOMINAL_EPOCH)
         "time_coverage_start": _iso(t[0]),
