@@ -1,4 +1,4 @@
-"""The README is one page, and every relative link of the README, the data card and docs/ resolves."""
+"""The README is one page; every relative link of the README, data card and docs/ resolves."""
 
 from __future__ import annotations
 
@@ -33,4 +33,6 @@ def test_the_links_test_sees_links():
 
 def test_readme_is_one_page():
     words = len(FENCE.sub("", (ROOT / "README.md").read_text()).split())
-    assert words <= README_MAX_WORDS, f"README.md: {words} words outside code, over {README_MAX_WORDS}"
+    assert words <= README_MAX_WORDS, (
+        f"README.md: {words} words outside code (> {README_MAX_WORDS})"
+    )

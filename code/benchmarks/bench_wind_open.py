@@ -101,7 +101,7 @@ def main() -> None:
     ids = select_ids(args.data_dir, split=args.split, ids=args.ids)
     sizes = sum(field_path(i, args.data_dir).stat().st_size for i in ids)
     result = {"fields": ids, "bytes_on_disk": sizes, "load_average": os.getloadavg()}
-    with tempfile.TemporaryDirectory(dir=args.data_dir.parent) as tmp:
+    with tempfile.TemporaryDirectory(dir=args.data_dir.parent, prefix=".wind_open.tmp") as tmp:
         store = args.zarr
         if store is None:  # in another process, so that its memory is not in the peaks below
             store, start = Path(tmp) / "winds.zarr", time.perf_counter()
