@@ -169,10 +169,13 @@ def test_the_workflow_lists_the_rows_and_levels_of_the_module():
     from windswarm.evaluation.table import ESTIMATORS
 
     lines = (PROJECT_ROOT / "rules" / "common.smk").read_text().splitlines()
+    statements, depth = [], 0  # each assignment to the two lists, with its continuation lines
+    for line in lines:
+        if depth or line.startswith(("BASELINE_ROWS", "BASELINE_LEVELS")):
+            statements.append(line)
+            depth += line.count("[") + line.count("(") - line.count("]") - line.count(")")
     names: dict = {}
-    exec(
-        "\n".join(ln for ln in lines if ln.startswith(("BASELINE_ROWS", "BASELINE_LEVELS"))), names
-    )
+    exec("\n".join(statements), names)
     assert names["BASELINE_ROWS"] == list(baselines.ROW_NAMES)
     assert names["BASELINE_LEVELS"] == list(baselines.NOISE_LEVELS)
     assert ESTIMATORS == baselines.ROW_NAMES[3:]  # the ablation table's estimator block
