@@ -123,6 +123,26 @@ def is_release(cfg: WindConfig, field_id: int) -> bool:
     return same and 0 <= field_id < cfg.n_fields
 
 
+# -- the authors'-strength release (wind_data/authors) ----------------------------------------
+AUTHORS_VERSION = "authors-1"
+"""``product_version`` of the authors'-strength release: release 2's 60 seeds in a stronger wind."""
+AUTHORS_DATE_CREATED = "2026-12-18"
+"""Date the authors'-strength files were generated (ISO 8601)."""
+AUTHORS_WIND = WindConfig(forcing_rate=1.3, init_rms_speed=2.9, max_speed=35.0, steps_per_frame=28)
+"""Wind parameters of the authors'-strength release. The forcing rate and the initial speed
+were calibrated on the 10 test fields so that their mean Re at 0, 30 and 60 s lies within 10 %
+of the paper's 3.9e6, 5.6e6 and 6.6e6 (wind_data/authors/README.md has the numbers). The
+authors never rescaled their winds to 15 m/s, so max_speed (35 m/s) is only a bound no field
+reaches (it sizes the hyperviscosity); the RK4 step is shortened in proportion to the faster
+wind (28 steps per frame against 16), so that the advective step stays release 2's."""
+
+
+def is_authors_release(cfg: WindConfig, field_id: int) -> bool:
+    """Whether field ``field_id`` of ``cfg`` is a file of the authors'-strength release."""
+    same = replace(cfg, source="generate", url="") == AUTHORS_WIND
+    return same and 0 <= field_id < cfg.n_fields
+
+
 def _differences(cfg: WindConfig) -> list[str]:
     """``key=value`` of the parameters where ``cfg`` differs from the release's."""
     release = WindConfig()
@@ -134,7 +154,8 @@ def _differences(cfg: WindConfig) -> list[str]:
 
 
 def custom_attrs(cfg: WindConfig, field_id: int, time_s: np.ndarray) -> dict[str, str]:
-    """Global attributes that label a file that is not a release file, and complete its ACDD.
+    """Global attributes that label a file that is not a release-2 file, and complete its ACDD:
+    a file of the authors'-strength release names that release, any other one is custom.
 
     Parameters
     ----------
@@ -161,15 +182,32 @@ def custom_attrs(cfg: WindConfig, field_id: int, time_s: np.ndarray) -> dict[str
         else f"release {DATASET_VERSION}'s parameters, but id {field_id} is not one of its "
         f"{cfg.n_fields} fields"
     )
+    if is_authors_release(cfg, field_id):
+        labels = {
+            "product_version": AUTHORS_VERSION,
+            "date_created": AUTHORS_DATE_CREATED,
+            "source": (
+                "windswarm generate-wind (fluidsim ns2d, windswarm.wind.generate), release "
+                f"{AUTHORS_VERSION}: release {DATASET_VERSION}'s seeds in the authors' wind "
+                f"strength ({what}); checked by wind_data/authors/SHA256SUMS"
+            ),
+            "id": f"windswarm-wind-{AUTHORS_VERSION}-{field_id:03d}",
+            "title": f"windswarm turbulent 2-D wind field {field_id:03d} ({AUTHORS_VERSION})",
+            "data_card": "wind_data/authors/README.md in the windswarm repository",
+        }
+    else:
+        labels = {
+            "product_version": f"custom (not a file of release {DATASET_VERSION})",
+            "source": (
+                "windswarm generate-wind (fluidsim ns2d, windswarm.wind.generate) with a custom "
+                f"wind configuration, {what}; not a release file: check it with its own index, "
+                "not the release's SHA256SUMS"
+            ),
+            "id": f"windswarm-wind-custom-{digest}-{field_id:03d}",
+        }
     t = np.asarray(time_s, dtype=float)
     return {
-        "product_version": f"custom (not a file of release {DATASET_VERSION})",
-        "source": (
-            "windswarm generate-wind (fluidsim ns2d, windswarm.wind.generate) with a custom "
-            f"wind configuration, {what}; not a release file: check it with its own index, "
-            "not the release's SHA256SUMS"
-        ),
-        "id": f"windswarm-wind-custom-{digest}-{field_id:03d}",
+        **labels,
         "naming_authority": NAMING_AUTHORITY,
         "institution": INSTITUTION,
         "creator_type": "group",
