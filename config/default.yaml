@@ -50,6 +50,9 @@ workflow:
   # the studies of docs/studies.md (config/studies/*.yaml) that the `studies` target
   # builds; `all` is the paper's pipeline alone (2 h on 2 cores)
   studies: [conditions, budget]
+  # the conditions study also runs in the authors' wind strength (wind_data/authors; 60
+  # fields, about 80 min on 2 cores to simulate when not fetched)
+  study_winds: [authors]
   train_seeds: [0, 1, 2]
   extra_seeds: [0]
   sensitivity_seeds: [0]

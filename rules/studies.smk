@@ -6,6 +6,9 @@
 # which records its tables read is planned in windswarm.studies.planning (tested in
 # tests/studies/); this file declares the rules.
 import functools
+import os
+import re
+from pathlib import Path
 
 from windswarm.studies.planning import StudiesPlan, study_file
 
@@ -14,17 +17,142 @@ COND = STUDIES_PLAN.conditions
 BUDGET = STUDIES_PLAN.budget
 COND_DIR = COND.folder
 BUDGET_DIR = BUDGET.folder
-# the names the Snakefile and rules/evaluate.smk call
-studies_output = functools.partial(
+_plan_outputs = functools.partial(
     STUDIES_PLAN.outputs,
     f"{RESULTS}/reference_check_studies.md" if RECORDED_REFERENCE else None,
 )
+
+
+def studies_output():
+    """The studies' figures and tables, and the releases they add, verified and plotted."""
+    winds = COND.wind_dirs() if "conditions" in STUDIES_PLAN.studies else {}
+    extra = [f"{COND_DIR}/verified/{d}/all.txt" for d in winds]
+    return (
+        _plan_outputs()
+        + extra
+        + (["figures/re_evolution_releases.pdf"] if winds else [])
+    )
+
+
+# the names the Snakefile and rules/evaluate.smk call
 study_learned_results = STUDIES_PLAN.learned_results
 study_checkpoints = STUDIES_PLAN.checkpoints
 
 
 wildcard_constraints:
     condition="|".join(COND.conditions),
+
+
+# ---- conditions: the wind releases the study adds (winds: in the study file), e.g.
+# wind_data/authors. Their files come from the profile of their first condition, and are
+# checked against their committed manifests as the profile's own are (rules/wind.smk).
+STUDY_WINDS = COND.wind_dirs()
+COND_WINDS = {c: COND.wind_dir(c) or WIND_DIR for c in COND.conditions}
+
+
+def condition_verified(condition, ids):
+    """Markers of ``condition``'s wind fields checked against their release's manifests."""
+    folder = COND_WINDS[condition]
+    if folder == WIND_DIR:
+        return verified_winds(ids)
+    return [f"{COND_DIR}/verified/{folder}/wind_{i}.ok" for i in ids]
+
+
+def condition_eval_winds(w):
+    return [ancient(f"{COND_WINDS[w.condition]}/index.csv")] + condition_verified(
+        w.condition, TEST_IDS
+    )
+
+
+def condition_training_inputs(checkpoint, profile):
+    """As training_inputs, with the condition's own winds; a shipped checkpoint needs none."""
+
+    def inputs(w):
+        if Path(checkpoint.format(**w)).is_file():
+            return []
+        folder = COND_WINDS[w.condition]
+        winds = [f"{folder}/index.csv"] + condition_verified(w.condition, TRAIN_IDS)
+        return [profile.format(**w)] + winds
+
+    return inputs
+
+
+if STUDY_WINDS:
+
+    wildcard_constraints:
+        study_winds="|".join(re.escape(d) for d in STUDY_WINDS),
+
+    rule generate_study_wind:
+        input:
+            # ancient: an edited study file must not make Snakemake resimulate a release
+            profile=lambda w: ancient(
+                f"{COND_DIR}/{STUDY_WINDS[w.study_winds]}/profile.yaml"
+            ),
+        output:
+            nc="{study_winds}/wind_{id}.nc",
+        log:
+            f"{COND_DIR}/logs/generate_wind/{{study_winds}}/{{id}}.log",
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=30,
+        shell:
+            "OMP_NUM_THREADS=1 windswarm generate-wind --config {input.profile:q}"
+            " --id {wildcards.id} --out {output.nc:q} > {log:q} 2>&1"
+
+    rule verify_study_wind_field:
+        input:
+            nc="{study_winds}/wind_{id}.nc",
+            index=ancient("{study_winds}/index.csv"),
+            sums=ancient("{study_winds}/SHA256SUMS"),
+        output:
+            f"{COND_DIR}/verified/{{study_winds}}/wind_{{id}}.ok",
+        log:
+            f"{COND_DIR}/logs/verify_wind/{{study_winds}}/{{id}}.log",
+        params:
+            data_dir=lambda w, input: os.path.dirname(input.index),
+        shell:
+            "windswarm verify {params.data_dir:q} --ids {wildcards.id} > {output:q} 2> {log:q}"
+
+    rule plot_re_evolution_releases:
+        # Re(t) of release 2 and of each release the study adds, beside the paper's values
+        input:
+            index=[f"{WIND_DIR}/index.csv"] + [f"{d}/index.csv" for d in STUDY_WINDS],
+            nc=wind_files()
+            + [f"{d}/wind_{i}.nc" for d in STUDY_WINDS for i in FIELD_IDS],
+        output:
+            report(
+                "figures/re_evolution_releases.pdf",
+                caption="../report/re_evolution.rst",
+                category="5 Beyond the paper",
+                subcategory="conditions study",
+                labels={
+                    "result": "Reynolds number of both wind releases",
+                    "paper": "Fig. 3",
+                },
+            ),
+        log:
+            f"{COND_DIR}/logs/plot_re_evolution_releases.log",
+        params:
+            dirs=[WIND_DIR] + list(STUDY_WINDS),
+            labels=["release 2"] + [COND.winds(c) for c in STUDY_WINDS.values()],
+        shell:
+            "windswarm plot-re-evolution --data-dir {params.dirs:q} --label {params.labels:q}"
+            " --out {output:q} > {log:q} 2>&1"
+
+    rule verify_study_winds:
+        # the whole release: every field, extra files and an edited index
+        input:
+            nc=lambda w: [f"{w.study_winds}/wind_{i}.nc" for i in FIELD_IDS],
+            index="{study_winds}/index.csv",
+        output:
+            f"{COND_DIR}/verified/{{study_winds}}/all.txt",
+        log:
+            f"{COND_DIR}/logs/verify_wind/{{study_winds}}/all.log",
+        params:
+            data_dir=lambda w, input: os.path.dirname(input.index),
+        shell:
+            "windswarm verify {params.data_dir:q} > {output:q} 2> {log:q}"
 
 
 rule study_profile_condition:
@@ -40,7 +168,7 @@ rule study_profile_condition:
 
 rule train_condition:
     input:
-        training_inputs(
+        condition_training_inputs(
             f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
             f"{COND_DIR}/{{condition}}/profile.yaml",
         ),
@@ -64,7 +192,7 @@ rule train_condition:
 
 rule evaluate_condition:
     input:
-        eval_winds(),
+        condition_eval_winds,
         profile=f"{COND_DIR}/{{condition}}/profile.yaml",
         ckpt=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
     output:
@@ -78,7 +206,7 @@ rule evaluate_condition:
 
 rule evaluate_condition_classical:
     input:
-        eval_winds(),
+        condition_eval_winds,
         profile=f"{COND_DIR}/{{condition}}/profile.yaml",
     output:
         nc=f"{COND_DIR}/{{condition}}/eval/classical/{{controller}}.nc",
@@ -87,6 +215,28 @@ rule evaluate_condition_classical:
     shell:
         "windswarm evaluate --config {input.profile:q} --method {wildcards.controller}"
         " --out {output.nc:q} > {log:q} 2>&1"
+
+
+rule evaluate_condition_baselines:
+    # the section-1 baselines in a condition's winds, constants as chosen on release 2's
+    # validation fields (committed choices.csv), at the condition's noise level
+    input:
+        condition_eval_winds,
+        profile=f"{COND_DIR}/{{condition}}/profile.yaml",
+        choices=f"{BASELINE_DIR}/choices.csv",
+    output:
+        nc=f"{COND_DIR}/{{condition}}/eval/baselines/{{row}}.nc",
+    log:
+        f"{COND_DIR}/{{condition}}/logs/evaluate_baselines/{{row}}.log",
+    wildcard_constraints:
+        row="|".join(ESTIMATOR_ROWS),
+    params:
+        level=lambda w: COND.baseline_level(w.condition),
+        folder=lambda w, output: os.path.dirname(output.nc),
+    shell:
+        "python -m windswarm.evaluation.baselines evaluate --config {input.profile:q}"
+        " --choices {input.choices:q} --noise {params.level} --rows {wildcards.row}"
+        " --out-dir {params.folder:q} > {log:q} 2>&1"
 
 
 # ---- budget: one run per model and seed to its largest multiple, snapshots on the way
@@ -186,10 +336,11 @@ rule make_conditions_table:
         f"{RESULTS}/logs/make_conditions_table.log",
     params:
         records=COND.record_args(),
+        winds=" ".join(COND.study_winds),
         stem="figures/conditions_table",
     shell:
         "windswarm conditions-table --study {input.study:q} --record {params.records:q}"
-        " --out {params.stem:q} > {log:q} 2>&1"
+        " --study-winds {params.winds} --out {params.stem:q} > {log:q} 2>&1"
 
 
 rule plot_conditions:

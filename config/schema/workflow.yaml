@@ -34,3 +34,13 @@ properties:
       conditions (ours to the authors' as-run conditions, factor by factor) and budget (error
       against training budget).
     default: []
+  study_winds:
+    type: array
+    items: {type: string}
+    uniqueItems: true
+    description: >-
+      Wind releases beyond the profile's own (the conditions study's `winds`, e.g. authors:
+      wind_data/authors, the authors' wind strength) whose conditions the conditions study
+      runs; conditions in a release not listed here are left out (the smoke profile lists
+      none, so CI neither simulates nor trains in them).
+    default: []

@@ -117,10 +117,82 @@ def test_the_shipped_studies_plan_what_the_workflow_runs(profile):
     # the job counts of `snakemake -n studies` (train_condition, evaluate_condition, ...)
     config = load_config(CONFIG_DIR / f"{profile}.yaml")
     p = StudiesPlan.from_config(config, CONFIG_DIR)
-    assert len(p.conditions.checkpoints()) == 18
+    # release 2: 10 conditions train (2 models, or the full model alone for sum and layers);
+    # the authors' winds (default profile only): 5 conditions, 2 seeds for ours and all as-run
+    authors = 14 if profile == "default" else 0
+    assert len(p.conditions.checkpoints()) == 20 + authors
     own = p.conditions.own_results()
-    assert len([r for r in own if "/classical/" not in r]) == 18
-    assert len([r for r in own if "/classical/" in r]) == 10
+    learned = [r for r in own if "/classical/" not in r and "/baselines/" not in r]
+    assert len(learned) == 20 + authors
+    assert len([r for r in own if "/classical/" in r]) == 12 + 10 * bool(authors)
+    assert len([r for r in own if "/baselines/" in r]) == 20 * bool(authors)
     if "budget" in p.studies:
         assert len(p.budget.checkpoints()) == 20 and len(p.budget.results()) == 22
     assert study_file(CONFIG_DIR, "budget").endswith("config/studies/budget.yaml")
+
+
+WINDS_STUDY = {
+    **STUDY,
+    "winds": {
+        "strong": {
+            "set": {"wind_dir": "winds/strong", "wind.forcing_rate": 1.0},
+            "baselines": ["residual"],
+        }
+    },
+    "conditions": {
+        **STUDY["conditions"],
+        "strong_ours": {"set": {}, "winds": "strong", "seeds": [0]},
+        "strong_noise": {"set": {"swarm.noise_position": 0.1}, "winds": "strong"},
+    },
+}
+
+
+def test_a_wind_release_adds_its_conditions_only_where_the_profile_runs_it():
+    off = ConditionsPlan(WINDS_STUDY, "res", "ckpt")
+    assert off.conditions == list(STUDY["conditions"]) and off.wind_dirs() == {}
+    p = ConditionsPlan(WINDS_STUDY, "res", "ckpt", ("strong",))
+    assert p.conditions[-2:] == ["strong_ours", "strong_noise"]
+    # the release's keys count as the condition's own: an empty condition trains anew, and
+    # its controllers run again (the winds are part of what a controller meets)
+    assert p.changes("strong_ours") == {"wind_dir": "winds/strong", "wind.forcing_rate": 1.0}
+    assert p.served_by("strong_ours", "full") == "strong_ours"
+    assert p.served_by("strong_ours", "tracking", learned=False) == "strong_ours"
+    assert p.wind_dir("strong_noise") == "winds/strong" and p.wind_dir("noise") is None
+    assert p.wind_dirs() == {"winds/strong": "strong_ours"}
+    assert p.seeds("strong_ours") == [0] and p.seeds("strong_noise") == [0, 1]
+    assert p.baselines("strong_noise") == ["residual"] and p.baselines("noise") == []
+    assert p.baseline_level("strong_noise") == "as_run"
+    assert p.baseline_level("strong_ours") == "paper"
+    assert ("strong_ours", "residual", "res/studies/conditions/strong_ours/eval/baselines/"
+            "residual.nc") in p.records()  # fmt: skip
+    assert "ckpt/conditions/strong_ours/full/seed1.pt" not in p.checkpoints()
+    assert "ckpt/conditions/strong_noise/mlp_base/seed1.pt" in p.checkpoints()
+
+
+def test_the_authors_winds_of_the_study_are_the_release_files_parameters():
+    from windswarm.studies.profiles import load_study
+    from windswarm.wind.release import AUTHORS_WIND
+
+    study = load_study(study_file(CONFIG_DIR, "conditions"))
+    keys = study["winds"]["authors"]["set"]
+    assert keys.pop("wind_dir") == "wind_data/authors"
+    for dotted, value in keys.items():
+        assert getattr(AUTHORS_WIND, dotted.removeprefix("wind.")) == value, dotted
+    changed = {
+        f for f in AUTHORS_WIND.__dataclass_fields__
+        if getattr(AUTHORS_WIND, f) != getattr(type(AUTHORS_WIND)(), f)
+    }  # fmt: skip
+    assert changed == {k.removeprefix("wind.") for k in keys}  # and no key is left out
+
+
+def test_a_condition_naming_an_unknown_release_is_refused(tmp_path):
+    from windswarm.config import ConfigError
+    from windswarm.studies.profiles import load_study
+
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "seeds: [0]\nmodels: [full]\ncontrollers: [tracking]\n"
+        "conditions:\n  a: {set: {}, winds: stronger}\n"
+    )
+    with pytest.raises(ConfigError, match=r"conditions.a.winds = 'stronger': no such entry"):
+        load_study(path)

@@ -1,7 +1,8 @@
-"""``figures/conditions.pdf``: the conditions study (docs/studies.md). Left, each learned
-model's ratio to tracking only under each condition, with 95 % intervals over the test
-fields and the paper's ratios marked; right, every method's error (log scale). Reads
-``figures/conditions_table.csv`` (``windswarm conditions-table``)."""
+"""``figures/conditions.pdf``: the conditions study (docs/studies.md), one column per wind
+strength side by side (release 2, the authors' strength). Top, each learned model's ratio to
+tracking only under each condition, with 95 % intervals over the test fields and the paper's
+ratios marked; bottom, every method's error (log scale), the section-1 baselines included
+where they ran. Reads ``figures/conditions_table.csv`` (``windswarm conditions-table``)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,38 @@ import pandas as pd
 
 from windswarm.cli import command_help
 from windswarm.plots import _methods, _style
-from windswarm.studies.conditions import LEARNED, METHODS, paper_ratio
+from windswarm.studies.conditions import BASELINES, LEARNED, METHODS, paper_ratio
+
+
+def _points(ax, sub: pd.DataFrame, y: np.ndarray, column: str, offset: float, **style) -> None:
+    """One method's estimates of ``column`` (error or ratio) with their 95 % intervals."""
+    bounds = sub[[f"{column}_low", f"{column}_high"]].to_numpy().T - sub[column].to_numpy()
+    ax.errorbar(sub[column], y + offset, xerr=np.abs(bounds), fmt="o", ms=3, capsize=1.5,
+                **style)  # fmt: skip
+
+
+def _panel(top, bottom, rows: pd.DataFrame, window: str) -> None:
+    """The ratios (``top``) and errors (``bottom``) of one wind strength's conditions."""
+    conditions = list(dict.fromkeys(rows["condition"]))
+    labels = [rows.loc[rows["condition"] == c, "label"].iloc[0] for c in conditions]
+    y = np.arange(len(conditions))[::-1]  # the first condition (ours) on top
+    methods = [m for m in [*METHODS, *BASELINES] if m in set(rows["method"])]
+    offsets = np.linspace(-0.3, 0.3, len(methods))
+    for j, method in enumerate(methods):
+        sub = rows[rows["method"] == method].set_index("condition").reindex(conditions)
+        name = METHODS.get(method) or BASELINES[method]
+        style = {"color": _methods.color(method), "label": name}
+        _points(bottom, sub, y, "error", offsets[j], **style)
+        if method in LEARNED:
+            _points(top, sub, y, "ratio", offsets[j], **style)
+            top.axvline(paper_ratio(method), color=style["color"], ls="--", lw=0.8)
+    top.axvline(1.0, color=_methods.color("tracking"), lw=0.8)
+    for ax in (top, bottom):
+        ax.set(yticks=y, ylim=(-0.7, len(y) - 0.2))
+        ax.set_yticklabels(labels)
+    top.set(xlabel=f"ratio to tracking only ({window})")
+    top.set_xlim(left=0)
+    bottom.set(xlabel=f"position error (m, {window})", xscale="log")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -26,37 +58,20 @@ def main(argv: list[str] | None = None) -> int:
     instants = str(rows["instants"].dropna().iloc[0]).split()
     window = f"{instants[0]}-{instants[-1]} s"
     # a t interval over few fields can reach below 0: clip it for the log axis
-    floor = 0.5 * rows["error"].min()
-    rows["error_low"] = rows["error_low"].clip(lower=floor)
-    conditions = list(dict.fromkeys(rows["condition"]))
-    labels = [rows.loc[rows["condition"] == c, "label"].iloc[0] for c in conditions]
-    y = np.arange(len(conditions))[::-1]  # the first condition (ours) on top
-    fig, (left, right) = _style.figure(_style.TEXT_WIDTH, 0.42, ncols=2, sharey=True)
-    offsets = np.linspace(-0.18, 0.18, len(METHODS))
-    for j, method in enumerate(METHODS):
-        sub = rows[rows["method"] == method].set_index("condition").loc[conditions]
-        color = _methods.color(method)
-        err = np.abs(sub[["error_low", "error_high"]].to_numpy().T - sub["error"].to_numpy())
-        right.errorbar(sub["error"], y + offsets[j], xerr=err, fmt="o", ms=3, color=color,
-                       capsize=1.5, label=METHODS[method])  # fmt: skip
-        if method not in LEARNED:
-            continue
-        ratio = sub[["ratio_low", "ratio_high"]].to_numpy().T - sub["ratio"].to_numpy()
-        left.errorbar(sub["ratio"], y + offsets[j], xerr=np.abs(ratio), fmt="o", ms=3,
-                      color=color, capsize=1.5, label=METHODS[method])  # fmt: skip
-        left.axvline(paper_ratio(method), color=color, ls="--", lw=0.8)
-    left.axvline(1.0, color=_methods.color("tracking"), lw=0.8)
-    left.text(paper_ratio("full"), y[0] + 0.45, "paper ", color=_methods.color("full"),
-              fontsize=6, ha="right")  # fmt: skip
-    left.set(xlabel=f"ratio to tracking only ({window})", yticks=y, ylim=(-0.7, len(y) - 0.2))
-    left.set_yticklabels(labels)
-    left.set_xlim(left=0)
-    left.legend(loc="best")
-    right.set(xlabel=f"position error (m, {window})", xscale="log")
-    right.legend(loc="best", fontsize=6)
+    rows["error_low"] = rows["error_low"].clip(lower=0.5 * rows["error"].min())
+    winds = list(dict.fromkeys(rows["winds"]))
+    n = max(len(c) for c in (set(rows.loc[rows["winds"] == w, "condition"]) for w in winds))
+    fig, axes = _style.figure(_style.TEXT_WIDTH, 0.14 + 0.06 * n, nrows=2, ncols=len(winds),
+                              squeeze=False)  # fmt: skip
+    for col, name in enumerate(winds):
+        top, bottom = axes[0, col], axes[1, col]
+        _panel(top, bottom, rows[rows["winds"] == name], window)
+        top.set_title(name, fontsize=7)
+    axes[0, 0].legend(loc="best", fontsize=6)
+    axes[1, -1].legend(loc="best", fontsize=5)
     fields, seeds = int(rows["fields"].max()), int(rows["seeds"].max())
-    right.set_title(f"95 % CI, unit: test field ({fields}); seeds: {seeds}", loc="right",
-                    fontsize=6)  # fmt: skip
+    axes[1, -1].set_title(f"95 % CI, unit: test field ({fields}); seeds: up to {seeds}",
+                          loc="right", fontsize=6)  # fmt: skip
     _style.save(fig, args.out)
     print(f"wrote {args.out}")
     return 0

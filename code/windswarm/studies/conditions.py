@@ -39,6 +39,14 @@ from windswarm.studies.scores import field_scores, instants, interval, ratio_int
 METHODS = {"full": "Full GCNN", "mlp_base": "Base MLP", "tracking": "tracking only"}
 METHODS["observer"] = "observer"
 LEARNED = ("full", "mlp_base")
+# the section-1 baselines a condition's winds may add (the study file's winds.*.baselines)
+BASELINES = {
+    "residual": "residual u = -g eps_hat",
+    "decoded_tracking_reward": "decoded tracking (reward-tuned)",
+    "decoded_tracking_position": "decoded tracking (position-tuned)",
+    "extrapolating": "extrapolating observer",
+}
+RELEASE_2 = "release 2 (wind_data)"  # the winds of a condition that names none
 
 
 def paper_ratio(method: str) -> float:
@@ -54,6 +62,7 @@ class Row:
     condition: str
     label: str
     method: str
+    winds: str
     robots: str
     seeds: int
     fields: int
@@ -89,10 +98,12 @@ def build_rows(
     reps: int = 10000,
     seed: int = 0,
     allow_missing: bool = False,
+    study_winds: tuple[str, ...] = (),
 ) -> list[Row]:
     """Estimates of every (condition, method) of ``study``.
 
-    ``allow_missing`` leaves out the conditions without any record (a study under way).
+    ``allow_missing`` leaves out the conditions without any record (a study under way);
+    a condition in a wind release not in ``study_winds`` is left out (``workflow.study_winds``).
 
     Raises
     ------
@@ -101,13 +112,18 @@ def build_rows(
     """
     rows = []
     for condition, spec in study["conditions"].items():
+        if spec.get("winds") is not None and spec["winds"] not in study_winds:
+            continue
         robots, skip = spec.get("robots", "all"), set(spec.get("skip", []))
-        missing = [m for m in METHODS if (condition, m) not in records and m not in skip]
-        if allow_missing and len(missing) == len(METHODS) - len(skip):
+        winds_spec = study.get("winds", {}).get(spec.get("winds"), {})
+        winds = winds_spec.get("label", spec.get("winds")) if spec.get("winds") else RELEASE_2
+        methods = list(METHODS) + list(winds_spec.get("baselines", []))
+        missing = [m for m in methods if (condition, m) not in records and m not in skip]
+        if allow_missing and len(missing) == len(methods) - len(skip):
             continue
         if missing:
             raise ResultsError(f"condition {condition!r}: no record for {missing}")
-        scores = {m: _stack(records[condition, m], robots) for m in METHODS if m not in skip}
+        scores = {m: _stack(records[condition, m], robots) for m in methods if m not in skip}
         base_scores, fields, _ = scores["tracking"]
         for method, (x, ids, when) in scores.items():
             if not np.array_equal(ids, fields):
@@ -116,6 +132,7 @@ def build_rows(
                 condition,
                 spec.get("label", condition),
                 method,
+                winds,
                 robots,
                 x.shape[0],
                 x.shape[1],
@@ -134,7 +151,7 @@ def build_rows(
             rows.append(row)
         for method in skip:  # not run: a row of NaN, shown as such
             nan = float("nan")
-            rows.append(Row(condition, spec.get("label", condition), method, robots, 0,
+            rows.append(Row(condition, spec.get("label", condition), method, winds, robots, 0,
                             len(fields), nan, nan, nan, source="not run"))  # fmt: skip
     return rows
 
@@ -174,11 +191,53 @@ def _vs_mlp_cell(row: Row) -> str:
     return f"{row.vs_mlp:.2f} [{row.vs_mlp_low:.2f}, {row.vs_mlp_high:.2f}]"
 
 
-def write_markdown(rows: list[Row], path: Path) -> None:
-    """The table a reader reads: errors, then ratios to tracking only."""
-    by = defaultdict(dict)
+def _by_winds(rows: list[Row]) -> dict[str, dict[str, dict[str, Row]]]:
+    """winds -> condition -> method -> row, in the study's order."""
+    by: dict[str, dict[str, dict[str, Row]]] = defaultdict(lambda: defaultdict(dict))
     for row in rows:
-        by[row.condition][row.method] = row
+        by[row.winds][row.condition][row.method] = row
+    return by
+
+
+def _main_table(conditions: dict[str, dict[str, Row]]) -> list[str]:
+    lines = [
+        "| condition | robots | seeds | full (m) | Base MLP (m) | tracking only (m) "
+        "| observer (m) | full / tracking | Base MLP / tracking | full / Base MLP |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in conditions.values():
+        lines.append(
+            f"| {r['full'].label} | {r['full'].robots} | {r['full'].seeds} "
+            f"| {_cell(r['full'], False)} "
+            f"| {_cell(r['mlp_base'], False)} | {_cell(r['tracking'], False)} "
+            f"| {_cell(r['observer'], False)} | **{_cell(r['full'], True)}** "
+            f"| {_cell(r['mlp_base'], True)} | {_vs_mlp_cell(r['full'])} |"
+        )
+    return lines
+
+
+def _baselines_table(conditions: dict[str, dict[str, Row]]) -> list[str]:
+    """Error and ratio to tracking only of the section-1 baselines, where a condition has them."""
+    names = [b for b in BASELINES if any(b in r for r in conditions.values())]
+    if not names:
+        return []
+    head = " | ".join(f"{BASELINES[b]}" for b in names)
+    lines = [
+        "",
+        "Section-1 baselines (constants chosen on release 2's validation fields, "
+        "`runs/default/results/baselines/choices.csv`): error (m), and ratio to tracking only.",
+        "",
+        f"| condition | {head} |",
+        "|---|" + "---|" * len(names),
+    ]
+    for r in conditions.values():
+        cells = [f"{_cell(r[b], False)}; {_cell(r[b], True)}" if b in r else "—" for b in names]
+        lines.append(f"| {r['tracking'].label} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def write_markdown(rows: list[Row], path: Path) -> None:
+    """The table a reader reads: errors, then ratios to tracking only, one table per winds."""
     first = rows[0]
     when = first.instants.replace(" ", ", ")
     lines = [
@@ -187,25 +246,17 @@ def write_markdown(rows: list[Row], path: Path) -> None:
         "Generated by `windswarm conditions-table` (docs/studies.md). Each condition is the "
         "default profile with one factor set to the authors' as-run value "
         "(config/studies/conditions.yaml; 'sum' is the paper's text), its learned models "
-        "trained anew under it (seed 0); 'all as-run' sets every factor. Score: the robot-mean "
-        f"position error averaged over the instants {when} s of each episode (the "
+        "trained anew under it (the seeds column); 'all as-run' sets every factor. Score: the "
+        f"robot-mean position error averaged over the instants {when} s of each episode (the "
         "README's '10-60 s avg'), then over the 3 episodes of each of the "
         f"{first.fields} test fields. Brackets: 95 % intervals with the **test field** as the "
         "unit (Student t over the field means; the ratio's from a bootstrap paired over the "
         f"fields). The paper's ratios (Table I): full {paper_ratio('full'):.2f}, Base MLP "
         f"{paper_ratio('mlp_base'):.2f}.",
-        "",
-        "| condition | robots | full (m) | Base MLP (m) | tracking only (m) | observer (m) "
-        "| full / tracking | Base MLP / tracking | full / Base MLP |",
-        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in by.values():
-        lines.append(
-            f"| {r['full'].label} | {r['full'].robots} | {_cell(r['full'], False)} "
-            f"| {_cell(r['mlp_base'], False)} | {_cell(r['tracking'], False)} "
-            f"| {_cell(r['observer'], False)} | **{_cell(r['full'], True)}** "
-            f"| {_cell(r['mlp_base'], True)} | {_vs_mlp_cell(r['full'])} |"
-        )
+    for winds, conditions in _by_winds(rows).items():
+        lines += ["", f"## Winds: {winds}", ""]
+        lines += _main_table(conditions) + _baselines_table(conditions)
     write_text(path, "\n".join(lines) + "\n")
 
 
@@ -230,9 +281,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--allow-missing", action="store_true", help="leave out conditions without records"
     )
+    p.add_argument(
+        "--study-winds", nargs="*", default=[], help="wind releases run (workflow.study_winds)"
+    )
     args = p.parse_args(argv)
     study, records = load_study(args.study), parse_records(args.record)
-    rows = build_rows(study, records, args.reps, allow_missing=args.allow_missing)
+    rows = build_rows(
+        study, records, args.reps, allow_missing=args.allow_missing,
+        study_winds=tuple(args.study_winds),
+    )  # fmt: skip
     write_csv(rows, args.out.with_suffix(".csv"))
     write_markdown(rows, args.out.with_suffix(".md"))
     print(f"wrote {args.out}.md and .csv ({len(rows)} rows)")

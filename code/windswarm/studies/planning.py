@@ -33,7 +33,8 @@ from typing import Any
 from windswarm.studies.profiles import load_study
 
 BASELINE = "ours"  # the conditions study's baseline condition
-SIMULATOR_SECTIONS = ("swarm", "evaluation")  # keys that change what a controller meets
+# keys that change what a controller meets: the simulator, the protocol and the winds
+SIMULATOR_SECTIONS = ("swarm", "evaluation", "wind", "wind_dir")
 CONDITION_OUTPUTS = ["figures/conditions.pdf", "figures/conditions_table.md"]
 BUDGET_OUTPUTS = ["figures/budget.pdf", "figures/budget_table.md"]
 
@@ -63,6 +64,8 @@ class ConditionsPlan:
     study: dict[str, Any]
     results_dir: str
     checkpoint_dir: str
+    study_winds: tuple[str, ...] = ()
+    """The releases of the study's ``winds`` the profile runs (``workflow.study_winds``)."""
 
     @property
     def folder(self) -> str:
@@ -71,11 +74,51 @@ class ConditionsPlan:
 
     @property
     def conditions(self) -> list[str]:
-        return list(self.study["conditions"])
+        """The conditions the profile runs: those in its own winds or a listed release."""
+        specs = self.study["conditions"].items()
+        return [c for c, s in specs if s.get("winds") is None or s["winds"] in self.study_winds]
 
     def changes(self, condition: str) -> dict[str, Any]:
-        """The keys ``condition`` changes beyond the study's common ones."""
-        return self.study["conditions"][condition].get("set", {})
+        """The keys ``condition`` changes beyond the study's common ones: those of its winds
+        (``winds``, a release other than the profile's), then its own."""
+        spec = self.study["conditions"][condition]
+        winds = self.study.get("winds", {}).get(spec.get("winds"), {})
+        return {**winds.get("set", {}), **spec.get("set", {})}
+
+    def winds(self, condition: str) -> str | None:
+        """The name of the wind release ``condition`` runs in; None: the profile's own."""
+        return self.study["conditions"][condition].get("winds")
+
+    def wind_dir(self, condition: str) -> str | None:
+        """The wind folder of ``condition``'s release; None: the profile's ``wind_dir``."""
+        return self.changes(condition).get("wind_dir")
+
+    def wind_dirs(self) -> dict[str, str]:
+        """Wind folder of every release the study adds -> the first condition that runs in it
+        (whose profile generates its files)."""
+        out: dict[str, str] = {}
+        for c in self.conditions:
+            if self.wind_dir(c):
+                out.setdefault(self.wind_dir(c), c)
+        return out
+
+    def seeds(self, condition: str) -> list[int]:
+        """The training seeds of ``condition``'s models (default: the study's)."""
+        return list(self.study["conditions"][condition].get("seeds", self.study["seeds"]))
+
+    def baselines(self, condition: str) -> list[str]:
+        """The section-1 baseline rows scored under ``condition`` (its winds' ``baselines``)."""
+        winds = self.study.get("winds", {}).get(self.winds(condition), {})
+        return list(winds.get("baselines", []))
+
+    def baseline_level(self, condition: str) -> str:
+        """The noise level of ``windswarm.evaluation.baselines`` that ``condition`` runs at:
+        the as-run noise where it sets the sensor noise, the paper's otherwise."""
+        return "as_run" if "swarm.noise_position" in self.changes(condition) else "paper"
+
+    def baseline_result(self, condition: str, row: str) -> str:
+        """Evaluation record of baseline row ``row`` under ``condition``."""
+        return f"{self.folder}/{condition}/eval/baselines/{row}.nc"
 
     def models(self, condition: str) -> list[str]:
         """The learned models ``condition`` applies to (default: the study's)."""
@@ -121,11 +164,15 @@ class ConditionsPlan:
             (c, m, self.result(c, m, s))
             for c in self.conditions
             for m in self.study["models"]
-            for s in self.study["seeds"]
+            for s in self.seeds(c)
             if not self.skipped(c, m)
         ]
         classical = [(c, m, self.result(c, m)) for c in self.conditions for m in self.controllers]
-        return learned + classical
+        baselines = [
+            (c, row, self.baseline_result(c, row)) for c in self.conditions
+            for row in self.baselines(c)
+        ]  # fmt: skip
+        return learned + classical + baselines
 
     @property
     def controllers(self) -> list[str]:
@@ -151,7 +198,7 @@ class ConditionsPlan:
             if self.trains_models(c)
             for m in self.models(c)
             if not self.skipped(c, m)
-            for s in self.study["seeds"]
+            for s in self.seeds(c)
         ]
 
 
@@ -255,7 +302,7 @@ class StudiesPlan:
         budget = load_study(study_file(config_dir, "budget"))
         return cls(
             list(config["workflow"]["studies"]),
-            ConditionsPlan(cond, results, ckpt),
+            ConditionsPlan(cond, results, ckpt, tuple(config["workflow"].get("study_winds", ()))),
             BudgetPlan(budget, results, ckpt, int(config["train"]["total_timesteps"])),
         )
 

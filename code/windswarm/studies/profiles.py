@@ -61,6 +61,11 @@ def load_study(path: str | Path) -> dict[str, Any]:
             unknown = set(cond.get("models", [])) - set(study["models"])
             if unknown:
                 raise ConfigError(f"{path}: conditions.{name}.models: {sorted(unknown)} unknown")
+            if cond.get("winds") is not None and cond["winds"] not in study.get("winds", {}):
+                raise ConfigError(
+                    f"{path}: conditions.{name}.winds = {cond['winds']!r}: no such entry in "
+                    f"'winds' ({sorted(study.get('winds', {}))})"
+                )
     elif "runs" in study:
         for model, run in study["runs"].items():
             if run.get("up_to") not in study["multiples"]:
@@ -110,7 +115,9 @@ def condition_profile(
         raise ConfigError(
             f"{study['path']}: no condition {condition!r}; choose {sorted(study['conditions'])}"
         )
-    changes = {**study.get("set", {}), **study["conditions"][condition].get("set", {})}
+    spec = study["conditions"][condition]
+    winds = study.get("winds", {}).get(spec.get("winds"), {})
+    changes = {**study.get("set", {}), **winds.get("set", {}), **spec.get("set", {})}
     profile = override(base, changes, f"{study['path']}: conditions.{condition}")
     ckpts = base["checkpoint_dir"]
     if changes:
