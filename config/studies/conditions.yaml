@@ -21,8 +21,8 @@ winds:
     label: the authors' wind strength (release authors-1, wind_data/authors)
     set:
       wind_dir: wind_data/authors
-      wind.forcing_rate: 0.8
-      wind.init_rms_speed: 2.8
+      wind.forcing_rate: 1.0
+      wind.init_rms_speed: 2.7
       wind.max_speed: 35.0
       wind.steps_per_frame: 28
     baselines: [residual, decoded_tracking_reward, decoded_tracking_position, extrapolating]
