@@ -194,6 +194,8 @@ def get_final_output():
         "figures/baselines_table.md",
         "figures/noise_sweep.pdf",
         "figures/residual_ratio.pdf",
+        # compact per-episode results of the k sweep, the formation sweep and the effort
+        *COMPACT_OUTPUTS,
         # a committed reference is compared with, never rewritten (rules/evaluate.smk)
         *(
             [f"{RESULTS}/reference_check.md"]

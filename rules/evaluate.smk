@@ -161,3 +161,79 @@ rule new_reference:
     shell:
         "windswarm ship-checkpoints --write --checkpoint-dir {params.folder:q}"
         " --results {input.evals:q} 2>&1 | tee {log:q}"
+
+
+# ---- compact per-episode results of the sensitivity studies and the control effort
+# (windswarm export-results, as the ablation's runs/default/results/): one line per method,
+# seed and episode at the table times, keyed by the study's dimensions
+SENSITIVITY_K_RESULTS = expand(
+    f"{RESULTS}/eval/sensitivity_k/k{{k}}/seed{{seed}}.nc",
+    k=EVAL["k_values"],
+    seed=SENS_SEEDS,
+)
+SENSITIVITY_N_RESULTS = expand(
+    f"{RESULTS}/eval/sensitivity_n/train{{ntrain}}/test{{ntest}}/seed{{seed}}.nc",
+    ntrain=EVAL["n_values"],
+    ntest=EVAL["n_values"],
+    seed=SENS_SEEDS,
+)
+COMPACT = f"{RESULTS}/compact"
+COMPACT_FILES = ["protocol.json", "episodes.csv", "position_error.csv", "README.md"]
+# the control effort of figures/control_signal.pdf (Experiment 1), N
+EFFORT = ["control_magnitude", "tracking_magnitude", "compensation_magnitude"]
+EXPORT = (
+    "windswarm export-results --results {input:q} --out-dir {params.folder:q}"
+    " {params.options} > {log:q} 2>&1"
+)
+
+
+# the targets of `all` (get_final_output in rules/common.smk)
+COMPACT_OUTPUTS = [
+    f"{COMPACT}/{study}/position_error.csv"
+    for study in ("sensitivity_k", "sensitivity_n", "control_signal")
+]
+
+
+rule export_sensitivity_k:
+    input:
+        SENSITIVITY_K_RESULTS,
+    output:
+        expand(f"{COMPACT}/sensitivity_k/{{file}}", file=COMPACT_FILES),
+    log:
+        f"{RESULTS}/logs/export_sensitivity_k.log",
+    params:
+        folder=f"{COMPACT}/sensitivity_k",
+        options="--key-attr train_k=train_k test_k=k",
+    shell:
+        EXPORT
+
+
+rule export_sensitivity_n:
+    input:
+        SENSITIVITY_N_RESULTS,
+    output:
+        expand(f"{COMPACT}/sensitivity_n/{{file}}", file=COMPACT_FILES),
+    log:
+        f"{RESULTS}/logs/export_sensitivity_n.log",
+    params:
+        folder=f"{COMPACT}/sensitivity_n",
+        options="--key-attr train_n=train_n test_n=n",
+    shell:
+        EXPORT
+
+
+rule export_control_signal:
+    input:
+        EXPERIMENT_1,
+    output:
+        expand(
+            f"{COMPACT}/control_signal/{{file}}",
+            file=COMPACT_FILES + [f"{v}.csv" for v in EFFORT],
+        ),
+    log:
+        f"{RESULTS}/logs/export_control_signal.log",
+    params:
+        folder=f"{COMPACT}/control_signal",
+        options="--variables position_error " + " ".join(EFFORT),
+    shell:
+        EXPORT

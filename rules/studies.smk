@@ -23,15 +23,24 @@ _plan_outputs = functools.partial(
 )
 
 
+STUDY_COMPACT = f"{RESULTS}/compact"  # the studies' compact per-episode results
+
+
 def studies_output():
-    """The studies' figures and tables, and the releases they add, verified and plotted."""
-    winds = COND.wind_dirs() if "conditions" in STUDIES_PLAN.studies else {}
+    """The studies' figures and tables, their compact per-episode results, and the wind
+    releases they add, verified and plotted."""
+    built = STUDIES_PLAN.studies
+    winds = COND.wind_dirs() if "conditions" in built else {}
     extra = [f"{COND_DIR}/verified/{d}/all.txt" for d in winds]
-    return (
-        _plan_outputs()
-        + extra
-        + (["figures/re_evolution_releases.pdf"] if winds else [])
-    )
+    extra += ["figures/re_evolution_releases.pdf"] if winds else []
+    if "conditions" in built:
+        extra += [
+            f"{STUDY_COMPACT}/conditions/{c}/position_error.csv"
+            for c in COND.conditions
+        ]
+    if "budget" in built:
+        extra.append(f"{STUDY_COMPACT}/budget/position_error.csv")
+    return _plan_outputs() + extra
 
 
 # the names the Snakefile and rules/evaluate.smk call
@@ -403,6 +412,51 @@ rule plot_budget:
         f"{RESULTS}/logs/plot_budget.log",
     shell:
         "windswarm plot-budget --table {input:q} --out {output:q} > {log:q} 2>&1"
+
+
+# ---- compact per-episode results (windswarm export-results): one folder per condition,
+# as each is its own protocol (its winds, its noise, its robots)
+def _condition_records(w):
+    return [f"{c}:{m}:{p}" for c, m, p in COND.records() if c == w.condition]
+
+
+rule export_condition:
+    input:
+        lambda w: sorted({p for c, _, p in COND.records() if c == w.condition}),
+    output:
+        expand(
+            f"{STUDY_COMPACT}/conditions/{{{{condition}}}}/{{file}}",
+            file=COMPACT_FILES + ["compensation_magnitude.csv"],
+        ),
+    log:
+        f"{RESULTS}/logs/export_condition/{{condition}}.log",
+    params:
+        records=_condition_records,
+        robots=lambda w: COND.study["conditions"][w.condition].get("robots", "all"),
+        folder=lambda w, output: os.path.dirname(output[0]),
+    shell:
+        "windswarm export-results --record {params.records:q} --record-keys condition method"
+        " --robots {params.robots} --variables position_error compensation_magnitude"
+        " --out-dir {params.folder:q} > {log:q} 2>&1"
+
+
+rule export_budget:
+    input:
+        BUDGET.results(),
+    output:
+        expand(
+            f"{STUDY_COMPACT}/budget/{{file}}",
+            file=COMPACT_FILES + ["compensation_magnitude.csv"],
+        ),
+    log:
+        f"{RESULTS}/logs/export_budget.log",
+    params:
+        records=BUDGET.record_args(),
+        folder=lambda w, output: os.path.dirname(output[0]),
+    shell:
+        "windswarm export-results --record {params.records:q} --record-keys method multiple"
+        " --variables position_error compensation_magnitude --out-dir {params.folder:q}"
+        " > {log:q} 2>&1"
 
 
 rule study_runs:

@@ -218,8 +218,12 @@ DETAILS: dict[str, tuple[str, str]] = {
         "of every method, training seed and episode at the table times and over the episode "
         "(CSV), with the protocol they were evaluated under (protocol.json). A new method's "
         "row can then be estimated beside these without rerunning them "
-        "(windswarm.evaluation.results.load_compact and combine). Refuses to replace earlier "
-        "results unless --overwrite.",
+        "(windswarm.evaluation.results.load_compact and combine). A study's records are keyed "
+        "by its own dimensions: --key-attr COL=ATTR reads them from the files' attributes, "
+        "--record KEY:...:PATH with --record-keys names them (the conditions and budget "
+        "studies); --variables adds one CSV per recorded variable (e.g. "
+        "compensation_magnitude, N) and --robots interior scores the 9 interior robots. "
+        "Refuses to replace earlier results unless --overwrite.",
         "windswarm export-results --results results/eval/classical/*.nc "
         "results/eval/*/seed*.nc --out-dir runs/default/results",
     ),

@@ -25,7 +25,11 @@ anything runs: a second evaluation to the same file stops, naming the first's pi
 
 ``windswarm export-results`` writes the compact per-episode results of evaluation files
 (:func:`windswarm.evaluation.results.write_compact`), e.g. the shipped methods' into
-``runs/default/results/``.
+``runs/default/results/``. A study's export keys its lines by the study's dimensions:
+``--key-attr train_k=train_k test_k=k`` reads them from the files' attributes, and
+``--record full:4:PATH ... --record-keys model multiple`` takes them from the records the
+study's table reads (its ``--record`` arguments), each key one method (``full/4``);
+``--variables`` adds the control effort, ``--robots interior`` scores the interior robots.
 """
 
 from __future__ import annotations
@@ -397,10 +401,39 @@ def _evaluate_locked(args, config, runs, names, variables) -> int:
 def export_results(argv: list[str]) -> int:
     """Entry point of ``windswarm export-results``; returns the exit code."""
     p = argparse.ArgumentParser(**command_help("export-results"))
-    p.add_argument("--results", nargs="+", required=True, type=Path, help="evaluation .nc files")
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--results", nargs="+", type=Path, help="evaluation .nc files")
+    which.add_argument(
+        "--record",
+        nargs="+",
+        help="KEY:...:PATH of a study's records, one key per --record-keys (the tables' "
+        "--record): the files of one key are one method, named KEY/KEY",
+    )
+    p.add_argument("--record-keys", nargs="+", help="column names of the keys of --record")
+    p.add_argument(
+        "--key-attr",
+        nargs="+",
+        default=[],
+        metavar="COLUMN=ATTR",
+        help="a key column from the files' attribute, e.g. train_k=train_k test_k=k",
+    )
     p.add_argument("--out-dir", required=True, type=Path, help="folder, e.g. runs/default/results")
     p.add_argument(
         "--times", nargs="+", type=float, help="times to keep, s (default: evaluation.table_times)"
+    )
+    p.add_argument(
+        "--variables",
+        nargs="+",
+        default=["position_error"],
+        help="recorded variables, one CSV each (default position_error; the control effort: "
+        "position_error control_magnitude tracking_magnitude compensation_magnitude)",
+    )
+    p.add_argument(
+        "--robots",
+        choices=("all", "interior"),
+        default="all",
+        help="robots averaged (interior: off the lattice's border, as the conditions study's "
+        "interior and as_run rows are scored)",
     )
     p.add_argument(
         "--overwrite", action="store_true", help="replace compact results already in --out-dir"
@@ -415,11 +448,54 @@ def export_results(argv: list[str]) -> int:
         )
         return 2
     try:
-        results = load_results(args.results)
-        written = write_compact(results, args.out_dir, args.times)
+        paths, names, keys = _export_inputs(args)
+        results = load_results(paths, args.variables, args.robots, names)
+        _set_keys(results, keys, args.key_attr)
+        variable, *extra = args.variables
+        written = write_compact(results, args.out_dir, args.times, variable, extra)
     except (ResultsError, OSError, KeyError) as exc:
         _log(f"windswarm export-results: {exc}")
         return 2
     seeds = sum(ds.sizes["seed"] for ds in results.values())
     print(f"{len(results)} methods ({seeds} evaluations): wrote " + ", ".join(map(str, written)))
     return 0
+
+
+def _export_inputs(args: argparse.Namespace) -> tuple[list, list | None, dict]:
+    """Paths, their group names (None: their own) and the keys of each group name."""
+    from windswarm.evaluation.results import ResultsError
+
+    if args.results:
+        if args.record_keys:
+            raise ResultsError("--record-keys names the keys of --record, not of --results")
+        return list(args.results), None, {}
+    if not args.record_keys:
+        raise ResultsError("--record needs --record-keys (the column of each key)")
+    paths, names, keys = [], [], {}
+    for item in args.record:
+        *values, path = item.split(":", len(args.record_keys))
+        if len(values) != len(args.record_keys) or not all(values) or not path:
+            spec = ":".join(k.upper() for k in args.record_keys)
+            raise ResultsError(f"--record {item!r}: expected {spec}:PATH")
+        name = "/".join(values)
+        paths.append(Path(path))
+        names.append(name)
+        keys[name] = dict(zip(args.record_keys, values, strict=True))
+    return paths, names, keys
+
+
+def _set_keys(results: dict, keys: dict, key_attrs: list[str]) -> None:
+    """Give each method its key columns (``keys`` attribute): --record's, then --key-attr's."""
+    from windswarm.evaluation.results import ResultsError
+
+    pairs = [item.split("=", 1) for item in key_attrs]
+    if any(len(pair) != 2 or not all(pair) for pair in pairs):
+        raise ResultsError(f"--key-attr {key_attrs}: expected COLUMN=ATTR")
+    for name, ds in results.items():
+        mine = dict(keys.get(name, {}))
+        for column, attr in pairs:
+            if attr not in ds.attrs:
+                raise ResultsError(f"{ds.attrs['paths'][0]}: no attribute {attr!r} (--key-attr)")
+            mine[column] = str(ds.attrs[attr])
+        if mine:
+            ds.attrs["keys"] = mine

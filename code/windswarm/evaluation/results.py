@@ -14,7 +14,10 @@ protocol in ``protocol.json`` (``windswarm export-results``; the shipped methods
 committed in ``runs/default/results/``). :func:`load_compact` reads them back in the form
 of :func:`load_results`, and :func:`combine` joins them with a new evaluation after
 checking both ran the same protocol, so a new method's row is estimated beside the
-shipped ones without rerunning them (:func:`format_rows`).
+shipped ones without rerunning them (:func:`format_rows`). A study's export adds key
+columns (its dimensions: train k and test k, model and budget multiple, ...), more
+variables (the control effort, N) and the robots scored; an episode's headline statistic
+is the mean of its columns after 0 s.
 
 .. autosummary::
 
@@ -42,12 +45,12 @@ import numpy as np
 import xarray as xr
 
 from windswarm.evaluation import bootstrap
-from windswarm.evaluation.protocol import LABELS, PROTOCOL
+from windswarm.evaluation.protocol import LABELS, PROTOCOL, RECORDED
 from windswarm.evaluation.reference import RTOL
 
 # attributes that must agree between every file of one table or figure
 SHARED = ("protocol", "split", "episodes", "episode_seed", "field_ids", "dt", "episode_steps")
-SHARED += ("wind_index_sha256",)
+SHARED += ("wind_index_sha256", "robots")  # robots: absent when every robot is averaged
 # ... and within one name (the seeds of one method)
 PER_NAME = ("method", "n", "k")
 STATS = ("confidence", "bootstrap_reps", "estimator", "iqm_min_seeds", "ci_unit", "seed")
@@ -81,7 +84,10 @@ def _check_finite(da: xr.DataArray, path) -> None:
 
 
 def load_results(
-    paths: Sequence[str | Path], variables: Sequence[str] = ("position_error",)
+    paths: Sequence[str | Path],
+    variables: Sequence[str] = ("position_error",),
+    robots: str = "all",
+    names: Sequence[str] | None = None,
 ) -> dict[str, xr.Dataset]:
     """Robot-mean records of evaluation files, one Dataset per ``name``.
 
@@ -91,6 +97,13 @@ def load_results(
         Files written by ``windswarm evaluate`` (any order).
     variables : sequence of str
         Recorded variables to read (see :data:`~windswarm.evaluation.protocol.RECORDED`).
+    robots : {"all", "interior"}
+        Robots averaged: every one, or those off the lattice's border
+        (:func:`windswarm.studies.scores.interior_robots`, recorded as the ``robots``
+        attribute; results of other robots are not combined).
+    names : sequence of str, optional
+        The name to group each file under (one per path), instead of its ``name``
+        attribute: a study's records that share a name (the budget's ``x4`` of two models).
 
     Returns
     -------
@@ -102,11 +115,13 @@ def load_results(
     """
     if not paths:
         raise ResultsError("no evaluation files given")
+    if names is not None and len(names) != len(paths):
+        raise ResultsError(f"{len(names)} names for {len(paths)} evaluation files")
     records = []
     for path in paths:
         with xr.open_dataset(path, engine="netcdf4") as ds:
-            records.append((path, _robot_mean(ds, variables, path)))
-    return _group(records)
+            records.append((path, _robot_mean(ds, variables, path, robots)))
+    return _group(records, names)
 
 
 def from_dataset(
@@ -116,7 +131,7 @@ def from_dataset(
     return _group([(source, _robot_mean(ds, variables, source))])
 
 
-def _robot_mean(ds: xr.Dataset, variables: Sequence[str], path) -> xr.Dataset:
+def _robot_mean(ds: xr.Dataset, variables: Sequence[str], path, robots: str = "all") -> xr.Dataset:
     """Robot means of one evaluation record, its attributes with ``stats`` added."""
     attrs = dict(ds.attrs)
     if attrs.get("protocol") != PROTOCOL:
@@ -128,18 +143,37 @@ def _robot_mean(ds: xr.Dataset, variables: Sequence[str], path) -> xr.Dataset:
         raise ResultsError(f"{path}: no variable(s) {missing}")
     for name in variables:
         _check_finite(ds[name], path)
-    means = ds[list(variables)].mean("robot").isel(method=0, drop=True).load()
+    data = ds[list(variables)]
+    if robots != "all":
+        data = data.isel(robot=_robot_subset(ds.sizes["robot"], robots, path))
+        attrs["robots"] = robots
+    means = data.mean("robot").isel(method=0, drop=True).load()
     means["reynolds"] = ds["reynolds"].load()
     means["field_id"] = ds["field_id"].load()
     means.attrs = attrs
     return means
 
 
-def _group(records: list[tuple[Any, xr.Dataset]]) -> dict[str, xr.Dataset]:
-    """Check that records share one protocol; stack the seeds of each name."""
+def _robot_subset(n: int, robots: str, path) -> np.ndarray:
+    """Indices of the ``robots`` of an ``n``-robot team."""
+    if robots != "interior":
+        raise ResultsError(f"robots = {robots!r}: choose all or interior")
+    # imported here: windswarm.studies.scores reads this module
+    from windswarm.studies.scores import interior_robots
+
+    try:
+        return interior_robots(n)
+    except ValueError as exc:
+        raise ResultsError(f"{path}: {exc}") from None
+
+
+def _group(
+    records: list[tuple[Any, xr.Dataset]], names: Sequence[str] | None = None
+) -> dict[str, xr.Dataset]:
+    """Check that records share one protocol; stack the seeds of each name (or ``names``)."""
     groups: dict[str, list[xr.Dataset]] = {}
     ref_attrs, ref_path, ref_re = None, None, None
-    for path, means in records:
+    for index, (path, means) in enumerate(records):
         attrs = means.attrs
         if ref_attrs is None:
             ref_attrs, ref_path, ref_re = attrs, path, means["reynolds"].values
@@ -147,7 +181,7 @@ def _group(records: list[tuple[Any, xr.Dataset]]) -> dict[str, xr.Dataset]:
         if not np.allclose(means["reynolds"].values, ref_re, rtol=1e-6):
             raise ResultsError(f"{path}: its episodes saw other winds than {ref_path}")
         means.attrs = {**attrs, "paths": [str(path)]}
-        groups.setdefault(attrs["name"], []).append(means)
+        groups.setdefault(attrs["name"] if names is None else names[index], []).append(means)
 
     out = {}
     for name, parts in groups.items():
@@ -236,7 +270,35 @@ def summarize(
         raise ResultsError(f"none of the requested methods is among {list(results)}")
     first = results[names[0]]
     stats = first.attrs["stats"]
-    time = first["time"].values
+    arrays, time = _select(results, variable, names, times, episode_mean, max_points)
+    if estimator is None:
+        estimator = stats["estimator"]
+    if estimator == "auto":
+        learned = [n for n in names if results[n].attrs["learned"]]
+        counts = bootstrap.n_seeds_of(arrays, learned)
+        estimator = bootstrap.choose_estimator(counts, stats["iqm_min_seeds"])
+    clusters = first["field_id"].values if stats["ci_unit"] == "field" else None
+    estimates = bootstrap.interval_estimates(
+        arrays,
+        estimator,
+        reps=stats["bootstrap_reps"],
+        seed=stats["seed"],
+        confidence=stats["confidence"],
+        clusters=clusters,
+    )
+    return estimates, time
+
+
+def _select(
+    results: dict[str, xr.Dataset],
+    variable: str,
+    names: list[str],
+    times: Sequence[float] | None,
+    episode_mean: bool,
+    max_points: int,
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The (seed, episode[, time]) arrays :func:`summarize` estimates, and their times, s."""
+    time = results[names[0]]["time"].values
     arrays = {
         name: results[name][variable].transpose("seed", "episode", "time").values for name in names
     }
@@ -269,22 +331,7 @@ def summarize(
         rows += [len(time) - 1] if rows[-1] != len(time) - 1 else []
         arrays = {name: a[:, :, rows] for name, a in arrays.items()}
         time = time[rows]
-    if estimator is None:
-        estimator = stats["estimator"]
-    if estimator == "auto":
-        learned = [n for n in names if results[n].attrs["learned"]]
-        counts = bootstrap.n_seeds_of(arrays, learned)
-        estimator = bootstrap.choose_estimator(counts, stats["iqm_min_seeds"])
-    clusters = first["field_id"].values if stats["ci_unit"] == "field" else None
-    estimates = bootstrap.interval_estimates(
-        arrays,
-        estimator,
-        reps=stats["bootstrap_reps"],
-        seed=stats["seed"],
-        confidence=stats["confidence"],
-        clusters=clusters,
-    )
-    return estimates, time
+    return arrays, time
 
 
 def reynolds(results: dict[str, xr.Dataset], times: Sequence[float] | None = None) -> np.ndarray:
@@ -317,6 +364,7 @@ read with `windswarm.evaluation.results.load_compact(folder)`.
 
 Methods: {methods}.
 """
+RESERVED = ("name", "seed", "episode", "field_id")  # columns a key column may not take
 
 
 def _jsonable(value: Any) -> Any:
@@ -349,25 +397,38 @@ def _csv_text(header: list[str], rows: list[list[Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _units(variable: str) -> str:
+    if variable not in RECORDED:
+        raise ResultsError(f"{variable}: not a recorded variable ({', '.join(RECORDED)})")
+    return RECORDED[variable][0]
+
+
 def write_compact(
     results: dict[str, xr.Dataset],
     out_dir: str | Path,
     times: Sequence[float] | None = None,
     variable: str = "position_error",
+    extra: Sequence[str] = (),
 ) -> list[Path]:
     """Write the per-episode results of every name at ``times`` (see :data:`COMPACT_README`).
 
     Parameters
     ----------
     results : dict
-        From :func:`load_results` (one protocol).
+        From :func:`load_results` (one protocol) or :func:`load_compact`. A Dataset's
+        ``keys`` attribute (column -> text, the same columns for every name) adds key
+        columns after ``name``: a study's dimensions (``windswarm export-results
+        --record``, ``--key-attr``).
     out_dir : path
-        Folder to write ``protocol.json``, ``episodes.csv``, ``position_error.csv`` and a
-        ``README.md`` into; each file is written atomically.
+        Folder to write ``protocol.json``, ``episodes.csv``, ``<variable>.csv`` (and one
+        per ``extra``) and a ``README.md`` into; each file is written atomically.
     times : sequence of float, optional
         Times to keep, s (default: the files' ``evaluation.table_times``).
     variable : str
         The recorded variable to keep.
+    extra : sequence of str
+        More recorded variables, each in its own CSV of the same layout (the control
+        effort: ``control_magnitude`` and its components, N).
 
     Returns
     -------
@@ -377,54 +438,23 @@ def write_compact(
     if not results:
         raise ResultsError("no results to export")
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     first = next(iter(results.values()))
     time = first["time"].values
     if times is None:
         times = json.loads(first.attrs["eval_config"])["table_times"]
     rows = [time_index(time, t) for t in times]
     tcols = [f"{t:g}s" for t in times]
+    keys, variables = _key_columns(results), [variable, *extra]
 
-    re = first["reynolds"].transpose("episode", "time").values
-    episodes = first["episode"].values
-    ep_rows = [
-        [int(e), int(first["field_id"].values[j])]
-        + [repr(float(re[j, r])) for r in rows]
-        + [repr(float(re[j].mean()))]
-        for j, e in enumerate(episodes)
-    ]
-    ep_header = ["episode", "field_id", *(f"reynolds_{c}" for c in tcols)]
-    ep_header.append("reynolds_episode_mean")
-
-    err_rows, methods = [], {}
-    for name, ds in results.items():
-        values = ds[variable].transpose("seed", "episode", "time").values  # (S, E, T)
-        means = values.mean(axis=2)  # as summarize(episode_mean=True) computes it
-        seeds = [int(s) for s in ds["seed"].values]
-        for i, seed in enumerate(seeds):
-            for j, e in enumerate(ds["episode"].values):
-                cells = [_f32(values[i, j, r]) for r in rows] + [_f32(means[i, j])]
-                err_rows.append([name, seed, int(e), int(ds["field_id"].values[j]), *cells])
-        attrs = {k: _jsonable(v) for k, v in ds.attrs.items() if k not in ("stats", "paths")}
-        methods[name] = {"attrs": attrs, "seeds": seeds, "files": list(ds.attrs["paths"])}
-    err_header = ["name", "seed", "episode", "field_id", *(f"{variable}_{c}" for c in tcols)]
-    err_header.append(f"{variable}_episode_mean")
-
-    meta = {
-        "format": COMPACT_FORMAT,
-        "variable": variable,
-        "units": "m",
-        "table_times": [float(t) for t in times],
-        "times_read": [float(time[r]) for r in rows],
-        "methods": methods,
-        "names": list(results),  # the order of the rows (the methods mapping is sorted)
-    }
+    meta = _protocol(results, variables, times, [float(time[r]) for r in rows], keys)
     texts = {
         "protocol.json": json.dumps(meta, indent=1, sort_keys=True) + "\n",
-        "episodes.csv": _csv_text(ep_header, ep_rows),
-        f"{variable}.csv": _csv_text(err_header, err_rows),
-        "README.md": COMPACT_README.format(methods=", ".join(f"`{n}`" for n in results)),
+        "episodes.csv": _csv_text(*_episode_table(first, rows, tcols)),
     }
+    for name in variables:
+        texts[f"{name}.csv"] = _csv_text(*_variable_table(results, name, rows, tcols, keys))
+    texts["README.md"] = _readme(results, variables, keys, first.attrs.get("robots"))
+    out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     for filename, text in texts.items():
         _atomic_text(out_dir / filename, text)
@@ -432,12 +462,120 @@ def write_compact(
     return written
 
 
+def _key_columns(results: dict[str, xr.Dataset]) -> list[str]:
+    """The key columns of every name's ``keys`` attribute (they must agree)."""
+    columns: list[str] | None = None
+    for name, ds in results.items():
+        mine = list(ds.attrs.get("keys", {}))
+        if columns is None:
+            columns = mine
+        elif mine != columns:
+            raise ResultsError(f"{name}: key columns {mine}, not {columns} as the first name's")
+    taken = [c for c in columns or [] if c in RESERVED]
+    if taken:
+        raise ResultsError(f"key columns {taken} would replace the columns {list(RESERVED)}")
+    return columns or []
+
+
+def _episode_table(first: xr.Dataset, rows: list[int], tcols: list[str]) -> tuple[list, list]:
+    """Header and lines of ``episodes.csv``: field and mean Re of each episode."""
+    re = first["reynolds"].transpose("episode", "time").values
+    # compact results carry the mean over every step; a full record is averaged here
+    whole = first["reynolds_episode_mean"].values if "reynolds_episode_mean" in first else None
+    lines = [
+        [int(e), int(first["field_id"].values[j])]
+        + [repr(float(re[j, r])) for r in rows]
+        + [repr(float(re[j].mean() if whole is None else whole[j]))]
+        for j, e in enumerate(first["episode"].values)
+    ]
+    header = ["episode", "field_id", *(f"reynolds_{c}" for c in tcols), "reynolds_episode_mean"]
+    return header, lines
+
+
+def _variable_table(
+    results: dict[str, xr.Dataset], variable: str, rows: list[int], tcols: list[str], keys
+) -> tuple[list, list]:
+    """Header and lines of ``<variable>.csv``: one per name, seed and episode."""
+    lines = []
+    for name, ds in results.items():
+        values = ds[variable].transpose("seed", "episode", "time").values  # (S, E, T)
+        if f"{variable}_episode_mean" in ds:  # compact results: the mean over every step
+            means = ds[f"{variable}_episode_mean"].transpose("seed", "episode").values
+        else:
+            means = values.mean(axis=2)  # as summarize(episode_mean=True) computes it
+        key_cells = [ds.attrs["keys"][k] for k in keys]
+        for i, seed in enumerate(int(s) for s in ds["seed"].values):
+            for j, e in enumerate(ds["episode"].values):
+                cells = [_f32(values[i, j, r]) for r in rows] + [_f32(means[i, j])]
+                field = int(ds["field_id"].values[j])
+                lines.append([name, *key_cells, seed, int(e), field, *cells])
+    header = ["name", *keys, "seed", "episode", "field_id", *(f"{variable}_{c}" for c in tcols)]
+    header.append(f"{variable}_episode_mean")
+    return header, lines
+
+
+def _protocol(
+    results: dict[str, xr.Dataset],
+    variables: list[str],
+    times: Sequence[float],
+    times_read: list[float],
+    keys: list[str],
+) -> dict[str, Any]:
+    """The content of ``protocol.json``."""
+    methods = {}
+    for name, ds in results.items():
+        attrs = {k: _jsonable(v) for k, v in ds.attrs.items() if k not in ("stats", "paths")}
+        seeds = [int(s) for s in ds["seed"].values]
+        methods[name] = {"attrs": attrs, "seeds": seeds, "files": list(ds.attrs["paths"])}
+    meta = {
+        "format": COMPACT_FORMAT,
+        "variable": variables[0],
+        "units": _units(variables[0]),
+        "table_times": [float(t) for t in times],
+        "times_read": times_read,
+        "methods": methods,
+        "names": list(results),  # the order of the rows (the methods mapping is sorted)
+    }
+    # a study's export only: the ablation's files were written without these keys
+    if len(variables) > 1:
+        meta["extra_variables"] = {v: _units(v) for v in variables[1:]}
+    if keys:
+        meta["keys"] = keys
+    return meta
+
+
+def _readme(
+    results: dict[str, xr.Dataset], variables: list[str], keys: list[str], robots: str | None
+) -> str:
+    """``README.md``: the ablation's text, and for a study's export what its rows hold."""
+    text = COMPACT_README.format(methods=", ".join(f"`{n}`" for n in results))
+    if not (keys or robots or len(variables) > 1):
+        return text
+    lines = ["", "This export:", ""]
+    if keys:
+        cols = ", ".join(f"`{k}`" for k in keys)
+        lines.append(f"- Key columns after `name` (the study's dimensions of a method): {cols}.")
+    if robots:
+        lines.append(f"- Every error is the mean over the {robots} robots only (`robots`).")
+    for name in variables[1:]:
+        units, long_name = RECORDED[name]
+        lines.append(f"- `{name}.csv`: the same lines for the robot-mean {long_name} ({units}).")
+    lines.append(
+        f"- The headline statistic of an episode is the mean of its `{variables[0]}_<t>s` "
+        "columns after 0 s (10, ..., 60 s: the '10-60 s avg'); the studies average it over "
+        "the episodes of each field (`field_id`)."
+    )
+    return text + "\n".join(lines) + "\n"
+
+
 def load_compact(folder: str | Path) -> dict[str, xr.Dataset]:
     """Read the results of :func:`write_compact` in the form of :func:`load_results`.
 
-    Each Dataset holds the variable on ``(seed, episode, time)`` at the times read,
-    ``<variable>_episode_mean`` on ``(seed, episode)`` (used by :func:`summarize` for the
-    episode mean), ``reynolds`` on ``(episode, time)`` and ``field_id``.
+    Each Dataset holds every variable of the folder on ``(seed, episode, time)`` at the
+    times read, ``<variable>_episode_mean`` on ``(seed, episode)`` (used by
+    :func:`summarize` for the episode mean), ``reynolds`` on ``(episode, time)``,
+    ``reynolds_episode_mean``, ``field_id``, and the attributes of ``protocol.json``
+    (a study's key columns as the ``keys`` attribute).
     """
     folder = Path(folder)
     meta_path = folder / "protocol.json"
@@ -446,50 +584,71 @@ def load_compact(folder: str | Path) -> dict[str, xr.Dataset]:
     meta = json.loads(meta_path.read_text())
     if meta.get("format") != COMPACT_FORMAT:
         raise ResultsError(f"{meta_path}: format {meta.get('format')!r}, not {COMPACT_FORMAT}")
-    variable, times = meta["variable"], np.array(meta["times_read"])
+    times = np.array(meta["times_read"])
     tcols = [f"{t:g}s" for t in meta["table_times"]]
     with open(folder / "episodes.csv", newline="") as f:
         ep = list(csv.DictReader(f))
     episodes = np.array([int(r["episode"]) for r in ep])
     field_id = np.array([int(r["field_id"]) for r in ep])
     re = np.array([[float(r[f"reynolds_{c}"]) for c in tcols] for r in ep])
-    with open(folder / f"{variable}.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
+    re_mean = np.array([float(r["reynolds_episode_mean"]) for r in ep])
+    units = {meta["variable"]: meta["units"], **meta.get("extra_variables", {})}
+    tables = {}
+    for variable in units:
+        with open(folder / f"{variable}.csv", newline="") as f:
+            tables[variable] = list(csv.DictReader(f))
 
     out = {}
     for name in meta["names"]:
         info = meta["methods"][name]
-        mine = [r for r in rows if r["name"] == name]
-        seeds = info["seeds"]
-        shape = (len(seeds), len(episodes))
-        if len(mine) != shape[0] * shape[1]:
-            raise ResultsError(
-                f"{folder}: {name} has {len(mine)} lines in {variable}.csv, "
-                f"not {shape[0] * shape[1]} ({len(seeds)} seeds x {len(episodes)} episodes)"
-            )
-        values = np.zeros((*shape, len(tcols)), dtype=np.float32)
-        means = np.zeros(shape, dtype=np.float32)
-        ep_index = {int(e): j for j, e in enumerate(episodes)}
-        for r in mine:
-            i, j = seeds.index(int(r["seed"])), ep_index[int(r["episode"])]
-            values[i, j] = [np.float32(r[f"{variable}_{c}"]) for c in tcols]
-            means[i, j] = np.float32(r[f"{variable}_episode_mean"])
-        coords = {"seed": seeds, "episode": episodes, "time": ("time", times, {"units": "s"})}
-        ds = xr.Dataset(
-            {
-                variable: (("seed", "episode", "time"), values, {"units": meta["units"]}),
-                f"{variable}_episode_mean": (("seed", "episode"), means, {"units": "m"}),
-                "reynolds": (("episode", "time"), re, {"units": "1"}),
-                "field_id": (("episode",), field_id),
-            },
-            coords=coords,
-        )
+        data: dict[str, Any] = {}
+        for variable, unit in units.items():
+            values, means = _read_lines(folder, tables[variable], name, info, variable, tcols, ep)
+            data[variable] = (("seed", "episode", "time"), values, {"units": unit})
+            data[f"{variable}_episode_mean"] = (("seed", "episode"), means, {"units": unit})
+        data["reynolds"] = (("episode", "time"), re, {"units": "1"})
+        data["reynolds_episode_mean"] = (("episode",), re_mean, {"units": "1"})
+        data["field_id"] = (("episode",), field_id)
+        coords = {"seed": info["seeds"], "episode": episodes}
+        coords["time"] = ("time", times, {"units": "s"})
+        ds = xr.Dataset(data, coords=coords)
         attrs = dict(info["attrs"])
         evaluated = json.loads(attrs["eval_config"])
         attrs["stats"] = {k: evaluated.get(k, LEGACY_STATS.get(k)) for k in STATS}
         ds.attrs = {**attrs, "paths": [str(folder)]}
         out[name] = ds
     return out
+
+
+def _read_lines(
+    folder: Path,
+    rows: list[dict[str, str]],
+    name: str,
+    info: dict[str, Any],
+    variable: str,
+    tcols: list[str],
+    ep: list[dict[str, str]],
+) -> tuple[np.ndarray, np.ndarray]:
+    """(seed, episode, time) values and (seed, episode) means of ``name`` in ``<variable>.csv``."""
+    mine = [r for r in rows if r["name"] == name]
+    seeds, keys = info["seeds"], info["attrs"].get("keys", {})
+    shape = (len(seeds), len(ep))
+    if len(mine) != shape[0] * shape[1]:
+        raise ResultsError(
+            f"{folder}: {name} has {len(mine)} lines in {variable}.csv, "
+            f"not {shape[0] * shape[1]} ({len(seeds)} seeds x {len(ep)} episodes)"
+        )
+    values = np.zeros((*shape, len(tcols)), dtype=np.float32)
+    means = np.zeros(shape, dtype=np.float32)
+    ep_index = {int(r["episode"]): j for j, r in enumerate(ep)}
+    for r in mine:
+        moved = [k for k, v in keys.items() if r[k] != v]
+        if moved:
+            raise ResultsError(f"{folder}: {name} has other {moved} in {variable}.csv")
+        i, j = seeds.index(int(r["seed"])), ep_index[int(r["episode"])]
+        values[i, j] = [np.float32(r[f"{variable}_{c}"]) for c in tcols]
+        means[i, j] = np.float32(r[f"{variable}_episode_mean"])
+    return values, means
 
 
 def combine(*groups: dict[str, xr.Dataset]) -> dict[str, xr.Dataset]:
