@@ -41,10 +41,7 @@ LIGHT_MODULES = (
 
 # Cycles not cut yet, each to be cut by its module's owner: listed so that no new one can
 # appear, and checked to still exist so that the lists only shrink. At import time:
-IMPORT_TIME_CYCLES = {
-    # controllers.py imports estimators.py last so that its classes register
-    ("windswarm.swarm.controllers", "windswarm.swarm.estimators"),
-}
+IMPORT_TIME_CYCLES: set[tuple[str, ...]] = set()
 # closed only by imports inside functions (they run once both modules are loaded):
 DEFERRED_CYCLES = {
     *IMPORT_TIME_CYCLES,
@@ -187,3 +184,18 @@ def test_one_list_of_builtin_controller_names():
     assert tuple(classical["classical"]["items"]["enum"]) == BUILTIN_CONTROLLERS
     common = (REPO / "rules" / "common.smk").read_text()
     assert 'controller="|".join(BUILTIN_CONTROLLERS)' in common
+
+
+def test_registry_order_does_not_depend_on_which_module_loads_first():
+    # estimators.py no longer imports controllers.py: loaded first, it must still leave the
+    # registry in BUILTIN_CONTROLLERS' order once controllers.py is imported
+    code = (
+        "import windswarm.swarm.estimators\n"
+        "from windswarm.swarm.controllers import CONTROLLERS, TrackingOnly\n"
+        "print('|'.join(CONTROLLERS), TrackingOnly.__module__)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    from windswarm.swarm.config import BUILTIN_CONTROLLERS
+
+    assert res.stdout.split() == ["|".join(BUILTIN_CONTROLLERS), "windswarm.swarm.controllers"]

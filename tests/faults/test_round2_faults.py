@@ -21,7 +21,6 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
-import yaml
 
 from windswarm.cli import main as cli
 from windswarm.config import CONFIG_DIR, PROJECT_ROOT, load_config, section
@@ -29,23 +28,6 @@ from windswarm.training import checkpoint as ckpt
 from windswarm.training.sac import SACConfig
 
 SHIPPED = PROJECT_ROOT / "checkpoints" / "full"
-
-
-def _profile(tmp_path: Path, wind_dir: Path, **train) -> Path:
-    """4 robots, 20-step episodes, 2 evaluation episodes on the 1 test field."""
-    profile = {
-        "profile": "faults",
-        "seed": 0,
-        "wind_dir": str(wind_dir),
-        "results_dir": str(tmp_path / "results"),
-        "swarm": {"n": 4, "k": 3, "episode_steps": 20},  # 80 transitions per episode
-        "train": {"num_envs": 4, "learning_starts": 80, "batch_size": 8, "log_every": 80,
-                  "val_fields": 1, "eval_every": 0, **train},
-        "evaluation": {"episodes": 2, "batch_envs": 2, "n": 4, "k": 3, "table_times": [0, 1]},
-    }  # fmt: skip
-    path = tmp_path / "profile.yaml"
-    path.write_text(yaml.safe_dump(profile))
-    return path
 
 
 def _windswarm(*argv: str) -> list[str]:
@@ -60,9 +42,9 @@ def _train(config: Path, out: Path, seed: int = 0) -> list[str]:
 # ---- 3. one writer per output
 
 
-def test_a_second_training_to_the_same_out_refuses_naming_the_first(tmp_path, small_wind_dir):
+def test_a_second_training_to_the_same_out_refuses_naming_the_first(tmp_path, tiny_profile):
     # before: seeds 0 and 1 to one --out both exited 0; seed 1's result was lost
-    config = _profile(tmp_path, small_wind_dir, total_timesteps=320, checkpoint_every=80)
+    config = tiny_profile(total_timesteps=320, checkpoint_every=80)
     out = tmp_path / "full" / "seed.pt"
     first = subprocess.Popen(_train(config, out, seed=0), stderr=subprocess.PIPE, text=True)
     for line in first.stderr:  # the first run holds the lock from before this line on
@@ -79,8 +61,8 @@ def test_a_second_training_to_the_same_out_refuses_naming_the_first(tmp_path, sm
     assert not out.with_name(out.name + ".lock").exists()  # removed by the holder at its end
 
 
-def test_a_second_evaluation_to_the_same_out_refuses_naming_the_holder(tmp_path, small_wind_dir):
-    config = _profile(tmp_path, small_wind_dir)
+def test_a_second_evaluation_to_the_same_out_refuses_naming_the_holder(tmp_path, tiny_profile):
+    config = tiny_profile()
     out = tmp_path / "tracking.nc"
     argv = _windswarm("evaluate", "--config", str(config), "--method", "tracking", "--out",
                       str(out))  # fmt: skip
@@ -177,10 +159,10 @@ def controllers(tmp_path_factory):
 
 @pytest.mark.parametrize("cls, kind", [("PlusInf", "+inf"), ("MinusInf", "-inf"), ("NaN", "NaN")])
 def test_a_non_finite_force_is_refused_naming_the_controller_and_the_step(
-    tmp_path, small_wind_dir, controllers, capsys, cls, kind
+    tmp_path, tiny_profile, controllers, capsys, cls, kind
 ):
     # before: +inf was clipped to the force bound and the run exited 0; NaN was refused
-    config = _profile(tmp_path, small_wind_dir)
+    config = tiny_profile()
     out = tmp_path / "x.nc"
     method = f"{controllers}:{cls}"
     assert cli(["evaluate", "--config", str(config), "--method", method, "--out", str(out)]) == 1
@@ -193,10 +175,10 @@ def test_a_non_finite_force_is_refused_naming_the_controller_and_the_step(
 
 
 def test_a_controller_returning_a_numpy_array_is_accepted(
-    tmp_path, small_wind_dir, controllers, capsys
+    tmp_path, tiny_profile, controllers, capsys
 ):
     # before: 'numpy.ndarray' object has no attribute 'detach'
-    config = _profile(tmp_path, small_wind_dir)
+    config = tiny_profile()
     runs = {}
     for method in (f"{controllers}:NumPyZero", f"{controllers}:Constant"):
         out = tmp_path / f"{method.rsplit(':', 1)[1]}.nc"
@@ -218,12 +200,12 @@ def test_a_controller_returning_a_numpy_array_is_accepted(
 # ---- 7. messages that name the cause
 
 
-def test_out_naming_a_folder_fails_before_the_evaluation_runs(tmp_path, capsys):
+def test_out_naming_a_folder_fails_before_the_evaluation_runs(tmp_path, tiny_profile, capsys):
     # before: it failed only after the whole evaluation had run; here the profile's winds
     # do not even exist, so anything past the check would fail differently
     folder = tmp_path / "results"
     folder.mkdir()
-    config = _profile(tmp_path, tmp_path / "no winds here")
+    config = tiny_profile(tmp_path / "no winds here")
     argv = ["evaluate", "--config", str(config), "--method", "tracking", "--out", str(folder)]
     started = time.perf_counter()
     assert cli(argv) == 2
@@ -240,9 +222,9 @@ def _limited(max_bytes: int):
     return limit
 
 
-def test_a_training_write_stopped_by_a_file_size_limit_names_the_file(tmp_path, small_wind_dir):
+def test_a_training_write_stopped_by_a_file_size_limit_names_the_file(tmp_path, tiny_profile):
     # before: a raw traceback whose last line was "unexpected pos 397888 vs 397780"
-    config = _profile(tmp_path, small_wind_dir, total_timesteps=160, checkpoint_every=80)
+    config = tiny_profile(total_timesteps=160, checkpoint_every=80)
     out = tmp_path / "full" / "seed0.pt"
     run = subprocess.run(_train(config, out), capture_output=True, text=True, timeout=300,
                          preexec_fn=_limited(64 * 1024))  # fmt: skip
@@ -255,8 +237,8 @@ def test_a_training_write_stopped_by_a_file_size_limit_names_the_file(tmp_path, 
     assert not [p.name for p in out.parent.iterdir() if ".tmp" in p.name]  # no partial file
 
 
-def test_an_evaluation_write_stopped_by_a_file_size_limit_names_the_file(tmp_path, small_wind_dir):
-    config = _profile(tmp_path, small_wind_dir)
+def test_an_evaluation_write_stopped_by_a_file_size_limit_names_the_file(tmp_path, tiny_profile):
+    config = tiny_profile()
     out = tmp_path / "tracking.nc"
     argv = _windswarm("evaluate", "--config", str(config), "--method", "tracking", "--out",
                       str(out))  # fmt: skip
@@ -291,12 +273,12 @@ def test_a_smoke_checkpoint_under_the_default_profile_names_the_profiles(tmp_pat
     assert "--allow-train-mismatch" in message
 
 
-def test_a_controller_file_at_a_path_with_a_space_is_evaluated(tmp_path, small_wind_dir, capsys):
+def test_a_controller_file_at_a_path_with_a_space_is_evaluated(tmp_path, tiny_profile, capsys):
     # before: "--method = '/abs path/with space/ctrls.py:Class': unknown, choose one of ..."
     folder = tmp_path / "my controllers é"
     folder.mkdir()
     shutil.copy(PROJECT_ROOT / "code" / "examples" / "custom_controller.py", folder / "c.py")
-    config = _profile(tmp_path, small_wind_dir)
+    config = tiny_profile()
     out = tmp_path / "half.nc"
     method = f"{folder / 'c.py'}:HalfObserver"
     code = cli(["evaluate", "--config", str(config), "--method", method, "--out", str(out)])

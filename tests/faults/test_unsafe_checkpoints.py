@@ -26,13 +26,15 @@ from pathlib import Path
 
 import pytest
 import torch
-import yaml
 
 from windswarm.cli import main as cli
 from windswarm.config import CONFIG_DIR, PROJECT_ROOT
 from windswarm.training import checkpoint as ckpt
 
 SHIPPED = PROJECT_ROOT / "checkpoints" / "full"
+# the trainings below: 960 transitions, the resume state saved every 80 (one test kills
+# the run after its first save)
+TRAIN = {"total_timesteps": 960, "checkpoint_every": 80, "update_ratio": 0.25}
 
 
 class Payload:
@@ -120,30 +122,14 @@ def test_a_wind_file_given_as_a_checkpoint_is_named_as_one(small_wind_dir, tmp_p
     assert "invalid load key" not in message
 
 
-def _profile(tmp_path: Path, wind_dir: Path) -> Path:
-    profile = {
-        "profile": "payload",
-        "seed": 0,
-        "wind_dir": str(wind_dir),
-        "results_dir": str(tmp_path / "results"),
-        "swarm": {"n": 4, "k": 3, "episode_steps": 20},  # 80 transitions per episode
-        "train": {"num_envs": 4, "learning_starts": 80, "batch_size": 8, "log_every": 80,
-                  "val_fields": 1, "total_timesteps": 960, "checkpoint_every": 80,
-                  "update_ratio": 0.25, "eval_every": 0},
-    }  # fmt: skip
-    path = tmp_path / "profile.yaml"
-    path.write_text(yaml.safe_dump(profile))
-    return path
-
-
 def _train(config: Path, out: Path) -> list[str]:
     return [sys.executable, "-m", "windswarm", "train", "--config", str(config), "--model",
             "full", "--out", str(out), "--curves", str(out.with_suffix(".csv"))]  # fmt: skip
 
 
 @pytest.mark.parametrize("where", ["out", "resume"])
-def test_train_never_runs_a_planted_payload(tmp_path, small_wind_dir, where):
-    config = _profile(tmp_path, small_wind_dir)
+def test_train_never_runs_a_planted_payload(tmp_path, tiny_profile, where):
+    config = tiny_profile(**TRAIN)
     out = tmp_path / "full" / "seed0.pt"
     marker = tmp_path / "ran"
     target = out if where == "out" else ckpt.resume_paths(out)[0]
@@ -155,8 +141,8 @@ def test_train_never_runs_a_planted_payload(tmp_path, small_wind_dir, where):
     assert not (out.exists() and where == "resume")
 
 
-def test_an_old_style_replay_file_with_a_payload_never_runs_it(tmp_path, small_wind_dir):
-    config = _profile(tmp_path, small_wind_dir)
+def test_an_old_style_replay_file_with_a_payload_never_runs_it(tmp_path, tiny_profile):
+    config = tiny_profile(**TRAIN)
     out = tmp_path / "full" / "seed0.pt"
     resume, replay = ckpt.resume_paths(out)
     # a genuine resume state: the run is killed right after its first periodic save

@@ -41,12 +41,12 @@ from __future__ import annotations
 
 import torch
 
-from windswarm.swarm.config import SwarmConfig
-from windswarm.swarm.controllers import (
+from windswarm.swarm._base import (
     CompensationController,
     DisturbanceObserver,
     register_controller,
 )
+from windswarm.swarm.config import SwarmConfig
 from windswarm.swarm.dynamics import held_position_factor
 from windswarm.swarm.env import Observation, SwarmEnv
 

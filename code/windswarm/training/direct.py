@@ -53,6 +53,7 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -420,6 +421,93 @@ def _policy(dcfg: DirectConfig) -> tuple[nn.Module, Actor, str]:
     return policy, template, "mlp_base" if dcfg.policy == "linear" else dcfg.policy
 
 
+Keep = Callable[[int, float], None]
+"""``keep(done, train_objective)``: snapshot the policy after ``done`` batches/generations."""
+
+
+def _apg_episode(
+    dcfg: DirectConfig,
+    cfg: SwarmConfig,
+    sim: DifferentiableSwarm,
+    policy: nn.Module,
+    optimizer: torch.optim.Optimizer,
+    batch: int,
+) -> tuple[float, int]:
+    """One batch of episodes, one Adam step per window: (mean loss term, updates)."""
+    first = _first_scored_step(cfg)
+    state = sim.reset(_episode_seed(dcfg.seed, TRAIN_STREAM, batch))
+    total, count, updates = 0.0, 0, 0
+    for w0 in range(0, cfg.episode_steps, dcfg.window):
+        steps = min(dcfg.window, cfg.episode_steps - w0)
+        scores_any = dcfg.objective == "reward" or w0 + steps >= first
+        with torch.set_grad_enabled(scores_any):  # nothing to learn before 10 s
+            terms = []
+            for _ in range(steps):
+                state = sim.step(state, _action(policy, state, sim) * sim.force_bound)
+                term = _loss(dcfg.objective, state, first)
+                if term is not None:
+                    terms.append(term)
+        if terms:
+            loss = torch.stack(terms).mean()
+            optimizer.zero_grad()
+            loss.backward()
+            nn.utils.clip_grad_norm_(policy.parameters(), dcfg.grad_clip)
+            optimizer.step()
+            total += float(loss.detach()) * len(terms)
+            count += len(terms)
+            updates += 1
+        state = state.detach()  # truncate: the next window starts a new graph
+    return total / max(count, 1), updates
+
+
+def _run_apg(
+    dcfg: DirectConfig,
+    cfg: SwarmConfig,
+    train: WindBank,
+    policy: nn.Module,
+    keep: Keep,
+    progress: _Progress,
+) -> None:
+    """ALGO LOGIC: truncated back-propagation through the simulator, one Adam step a window."""
+    sim = DifferentiableSwarm(cfg, train, dcfg.num_envs)
+    lr = dcfg.lr_linear if dcfg.policy == "linear" else dcfg.lr
+    optimizer = torch.optim.Adam(policy.parameters(), lr=lr)
+    for p in policy.parameters():
+        p.requires_grad_(True)
+    for batch in range(dcfg.episodes):
+        train_obj, updates = _apg_episode(dcfg, cfg, sim, policy, optimizer, batch)
+        keep(batch + 1, train_obj)
+        progress.line(batch + 1, f"train objective {train_obj:.5f} ({updates} updates)")
+
+
+def _run_cmaes(
+    dcfg: DirectConfig,
+    cfg: SwarmConfig,
+    train: WindBank,
+    policy: LinearPolicy,
+    model: str,
+    keep: Keep,
+    progress: _Progress,
+) -> None:
+    """ALGO LOGIC: CMA-ES, every candidate of a generation on the same real episodes."""
+    rng = np.random.default_rng(np.random.SeedSequence([dcfg.seed, TRAIN_STREAM]))
+    es = CMAES(policy.flat, dcfg.sigma0, dcfg.popsize, rng)
+    for gen in range(dcfg.episodes):
+        seed = _episode_seed(dcfg.seed, TRAIN_STREAM, gen)  # fields drawn from it
+        candidates, costs = es.ask(), []
+        for x in candidates:
+            policy.set_flat(x)
+            result = episode_objectives(_controller(policy, model), cfg, train, dcfg.num_envs, seed)
+            costs.append(_score(dcfg.objective, result))
+        es.tell(candidates, np.asarray(costs))
+        policy.set_flat(es.mean)
+        keep(gen + 1, float(np.mean(costs)))
+        progress.line(
+            gen + 1,
+            f"candidates' mean {np.mean(costs):.5f}, best {min(costs):.5f}, sigma {es.sigma:.3g}",
+        )
+
+
 def optimise(dcfg: DirectConfig, cfg: SwarmConfig, train: WindBank) -> list[dict[str, Any]]:
     """Run one direct optimisation on the train fields; keep a snapshot every ``val_every``
     batches (APG) or generations (CMA-ES) for :func:`select`.
@@ -445,7 +533,6 @@ def optimise(dcfg: DirectConfig, cfg: SwarmConfig, train: WindBank) -> list[dict
         {"batch": 0, "state": copy.deepcopy(policy.state_dict()), "train_objective": float("nan")}
     ]
     progress = _Progress(dcfg.episodes, "batches" if dcfg.method == "apg" else "generations")
-    first = _first_scored_step(cfg)
 
     def keep(done: int, train_obj: float) -> None:
         if done % dcfg.val_every == 0 or done == dcfg.episodes:
@@ -453,59 +540,9 @@ def optimise(dcfg: DirectConfig, cfg: SwarmConfig, train: WindBank) -> list[dict
             snapshots.append({"batch": done, "state": state, "train_objective": train_obj})
 
     if dcfg.method == "apg":
-        # ALGO LOGIC: truncated back-propagation through the simulator, one Adam step a window
-        sim = DifferentiableSwarm(cfg, train, dcfg.num_envs)
-        lr = dcfg.lr_linear if dcfg.policy == "linear" else dcfg.lr
-        optimizer = torch.optim.Adam(policy.parameters(), lr=lr)
-        for p in policy.parameters():
-            p.requires_grad_(True)
-        for batch in range(dcfg.episodes):
-            state = sim.reset(_episode_seed(dcfg.seed, TRAIN_STREAM, batch))
-            total, count, updates = 0.0, 0, 0
-            for w0 in range(0, cfg.episode_steps, dcfg.window):
-                steps = min(dcfg.window, cfg.episode_steps - w0)
-                scores_any = dcfg.objective == "reward" or w0 + steps >= first
-                with torch.set_grad_enabled(scores_any):  # nothing to learn before 10 s
-                    terms = []
-                    for _ in range(steps):
-                        state = sim.step(state, _action(policy, state, sim) * sim.force_bound)
-                        term = _loss(dcfg.objective, state, first)
-                        if term is not None:
-                            terms.append(term)
-                if terms:
-                    loss = torch.stack(terms).mean()
-                    optimizer.zero_grad()
-                    loss.backward()
-                    nn.utils.clip_grad_norm_(policy.parameters(), dcfg.grad_clip)
-                    optimizer.step()
-                    total += float(loss.detach()) * len(terms)
-                    count += len(terms)
-                    updates += 1
-                state = state.detach()  # truncate: the next window starts a new graph
-            train_obj = total / max(count, 1)
-            keep(batch + 1, train_obj)
-            progress.line(batch + 1, f"train objective {train_obj:.5f} ({updates} updates)")
+        _run_apg(dcfg, cfg, train, policy, keep, progress)
     else:
-        # ALGO LOGIC: CMA-ES, every candidate of a generation on the same real episodes
-        rng = np.random.default_rng(np.random.SeedSequence([dcfg.seed, TRAIN_STREAM]))
-        es = CMAES(policy.flat, dcfg.sigma0, dcfg.popsize, rng)
-        for gen in range(dcfg.episodes):
-            seed = _episode_seed(dcfg.seed, TRAIN_STREAM, gen)  # fields drawn from it
-            candidates, costs = es.ask(), []
-            for x in candidates:
-                policy.set_flat(x)
-                result = episode_objectives(
-                    _controller(policy, model), cfg, train, dcfg.num_envs, seed
-                )
-                costs.append(_score(dcfg.objective, result))
-            es.tell(candidates, np.asarray(costs))
-            policy.set_flat(es.mean)
-            keep(gen + 1, float(np.mean(costs)))
-            progress.line(
-                gen + 1,
-                f"candidates' mean {np.mean(costs):.5f}, best {min(costs):.5f}, "
-                f"sigma {es.sigma:.3g}",
-            )
+        _run_cmaes(dcfg, cfg, train, policy, model, keep, progress)
     return snapshots
 
 
@@ -609,58 +646,67 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m windswarm.training.direct {train,select,run}``."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    args = _parser().parse_args(argv)
+def _settings(
+    args: argparse.Namespace,
+) -> tuple[DirectConfig, SwarmConfig, Path, list[int], list[int]]:
+    """The run's settings, the simulator's, the wind folder and the train and val field ids.
+
+    Raises
+    ------
+    ValueError, OSError
+        A bad option or profile, or train ids outside the train split.
+    """
     names = [f.name for f in dataclasses.fields(DirectConfig)]
-    try:
-        dcfg = DirectConfig(**{k: getattr(args, k) for k in names if getattr(args, k) is not None})
-        config = load_config(args.config)
-        cfg = section(config, "swarm", SwarmConfig)
-        data_dir, train_ids, val_ids = _splits(config)
-        if args.train_ids:
-            unknown = sorted(set(args.train_ids) - set(train_ids))
-            if unknown:
-                raise ValueError(f"--train-ids {unknown}: not in the train split {train_ids}")
-            train_ids = sorted(args.train_ids)
-    except (ValueError, OSError) as exc:
-        print(f"windswarm.training.direct: {exc}", file=sys.stderr)
-        return 2
-    snap_path = snapshots_path(args.out)
+    dcfg = DirectConfig(**{k: getattr(args, k) for k in names if getattr(args, k) is not None})
+    config = load_config(args.config)
+    cfg = section(config, "swarm", SwarmConfig)
+    data_dir, train_ids, val_ids = _splits(config)
+    if args.train_ids:
+        unknown = sorted(set(args.train_ids) - set(train_ids))
+        if unknown:
+            raise ValueError(f"--train-ids {unknown}: not in the train split {train_ids}")
+        train_ids = sorted(args.train_ids)
+    return dcfg, cfg, data_dir, train_ids, val_ids
+
+
+def _train_stage(
+    dcfg: DirectConfig,
+    cfg: SwarmConfig,
+    data_dir: Path,
+    train_ids: list[int],
+    snap_path: Path,
+    argv: list[str],
+) -> None:
+    """Optimise on the train fields and save the snapshots (and how they were made)."""
     wall = time.perf_counter()
-    if args.stage in ("train", "run"):
-        print(
-            f"direct {dcfg.method} of {dcfg.policy} for {dcfg.objective}: train fields {train_ids}",
-            flush=True,
-        )
-        snapshots = optimise(dcfg, cfg, _bank(data_dir, train_ids))
-        record = {
-            "config": dataclasses.asdict(dcfg),
-            "train_ids": train_ids,
-            "snapshots": snapshots,
-            "wall_time_s": round(time.perf_counter() - wall, 1),
-            "command": ["python", "-m", "windswarm.training.direct", *argv],
-        }
-        ckpt.save_torch(snap_path, record)
-        print(f"wrote {len(snapshots)} snapshots to {snap_path}", flush=True)
-        if args.stage == "train":
-            return 0
-    record = torch.load(snap_path, weights_only=True)
-    if record["config"] != dataclasses.asdict(dcfg):
-        print(
-            f"windswarm.training.direct: {snap_path} was trained with other settings: "
-            f"{record['config']}",
-            file=sys.stderr,
-        )
-        return 2
-    print(f"validating on fields {val_ids}", flush=True)
-    policy, history, template = select(dcfg, cfg, record["snapshots"], _bank(data_dir, val_ids))
-    actor = embed_linear(policy, template) if isinstance(policy, LinearPolicy) else policy
-    payload = ckpt.load_checkpoint(dcfg.init)
+    print(
+        f"direct {dcfg.method} of {dcfg.policy} for {dcfg.objective}: train fields {train_ids}",
+        flush=True,
+    )
+    snapshots = optimise(dcfg, cfg, _bank(data_dir, train_ids))
+    record = {
+        "config": dataclasses.asdict(dcfg),
+        "train_ids": train_ids,
+        "snapshots": snapshots,
+        "wall_time_s": round(time.perf_counter() - wall, 1),
+        "command": ["python", "-m", "windswarm.training.direct", *argv],
+    }
+    ckpt.save_torch(snap_path, record)
+    print(f"wrote {len(snapshots)} snapshots to {snap_path}", flush=True)
+
+
+def _checkpoint_meta(
+    dcfg: DirectConfig,
+    cfg: SwarmConfig,
+    record: dict[str, Any],
+    data_dir: Path,
+    val_ids: list[int],
+    history: list[dict[str, Any]],
+    selected: dict[str, Any],
+) -> dict[str, Any]:
+    """The sidecar of the selected policy's checkpoint (``selected``: its row of ``history``)."""
     source = json.loads(ckpt.sidecar_path(dcfg.init).read_text())
-    selected = min(history, key=lambda row: row["val_objective"])
-    meta = {
+    return {
         "model": "mlp_base" if dcfg.policy == "linear" else dcfg.policy,
         "command": record["command"],
         "git_commit": ckpt.git_commit(),
@@ -678,8 +724,25 @@ def main(argv: list[str] | None = None) -> int:
         },
         "wall_time_s": record["wall_time_s"],
     }
+
+
+def _select_stage(
+    dcfg: DirectConfig,
+    cfg: SwarmConfig,
+    record: dict[str, Any],
+    data_dir: Path,
+    val_ids: list[int],
+    out: Path,
+) -> None:
+    """Validate the snapshots and write the best one as a checkpoint at ``out``."""
+    print(f"validating on fields {val_ids}", flush=True)
+    policy, history, template = select(dcfg, cfg, record["snapshots"], _bank(data_dir, val_ids))
+    actor = embed_linear(policy, template) if isinstance(policy, LinearPolicy) else policy
+    payload = ckpt.load_checkpoint(dcfg.init)
+    selected = min(history, key=lambda row: row["val_objective"])
+    meta = _checkpoint_meta(dcfg, cfg, record, data_dir, val_ids, history, selected)
     ckpt.save_checkpoint(
-        args.out,
+        out,
         arch=payload["arch"],
         state={"actor": actor.state_dict()},
         global_step=int(payload["global_step"]),
@@ -688,9 +751,34 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         f"selected batch {selected['batch']} (val objective {selected['val_objective']:.5f}); "
-        f"wrote {args.out}",
+        f"wrote {out}",
         flush=True,
     )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m windswarm.training.direct {train,select,run}``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = _parser().parse_args(argv)
+    try:
+        dcfg, cfg, data_dir, train_ids, val_ids = _settings(args)
+    except (ValueError, OSError) as exc:
+        print(f"windswarm.training.direct: {exc}", file=sys.stderr)
+        return 2
+    snap_path = snapshots_path(args.out)
+    if args.stage in ("train", "run"):
+        _train_stage(dcfg, cfg, data_dir, train_ids, snap_path, argv)
+        if args.stage == "train":
+            return 0
+    record = torch.load(snap_path, weights_only=True)
+    if record["config"] != dataclasses.asdict(dcfg):
+        print(
+            f"windswarm.training.direct: {snap_path} was trained with other settings: "
+            f"{record['config']}",
+            file=sys.stderr,
+        )
+        return 2
+    _select_stage(dcfg, cfg, record, data_dir, val_ids, args.out)
     return 0
 
 

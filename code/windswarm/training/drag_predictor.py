@@ -243,6 +243,53 @@ def _rmse(model: DragPredictor, split: dict[str, torch.Tensor], window: int, bas
     return math.sqrt(total / count)
 
 
+def _standardise(model: DragPredictor, train_data: dict[str, torch.Tensor], window: int) -> None:
+    """ALGO LOGIC: standardise inputs and the residual with the training data's statistics."""
+    sample = torch.arange(0, len(train_data["drag"]), 7)  # every 7th team-step
+    history, velocity, neighbors, rel_pos, drag = _inputs(train_data, sample, window)
+    x_i = own_features(history, velocity).reshape(-1, model.own_mean.numel())
+    x_ij = edge_features(history, neighbors, rel_pos).reshape(-1, model.edge_mean.numel())
+    residual = drag - model.base(history)
+    model.own_mean.copy_(x_i.mean(0))
+    model.own_std.copy_(x_i.std(0).clamp_min(1e-6))
+    model.edge_mean.copy_(x_ij.mean(0))
+    model.edge_std.copy_(x_ij.std(0).clamp_min(1e-6))
+    model.residual_std.copy_(residual.std().clamp_min(1e-9))
+
+
+def _train_epoch(
+    model: DragPredictor,
+    optimizer: torch.optim.Optimizer,
+    train_data: dict[str, torch.Tensor],
+    args: Args,
+    epoch: int,
+    generator: torch.Generator,
+) -> tuple[float, int]:
+    """ALGO LOGIC: one pass over every stride-th team-step, shuffled.
+
+    Returns
+    -------
+    train_loss : float
+        Mean squared error of the residual over the pass, in residual-std units squared.
+    updates : int
+        Gradient steps taken, count.
+    """
+    rows_all = torch.arange((epoch - 1) % args.stride, len(train_data["drag"]), args.stride)
+    order = rows_all[torch.randperm(len(rows_all), generator=generator)]
+    model.train()
+    train_loss, updates = 0.0, 0
+    for rows in order.split(args.batch_size):
+        history, velocity, neighbors, rel_pos, drag = _inputs(train_data, rows, args.window)
+        target = (drag - model.base(history)) / model.residual_std  # (B, n, 2)
+        loss = ((model.residual(history, velocity, neighbors, rel_pos) - target) ** 2).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        train_loss += float(loss.detach()) * len(rows)
+        updates += 1
+    return train_loss / len(order), updates
+
+
 def train(args: Args, winds: Mapping[str, WindBank] | None = None) -> dict:
     """Train one predictor; returns the sidecar's summary (RMSEs, epochs, wall time).
 
@@ -262,17 +309,7 @@ def train(args: Args, winds: Mapping[str, WindBank] | None = None) -> dict:
     generator = torch.Generator().manual_seed(args.seed)
     model = DragPredictor(arch)
 
-    # ALGO LOGIC: standardise inputs and the residual with the training data's statistics
-    sample = torch.arange(0, len(train_data["drag"]), 7)  # every 7th team-step
-    history, velocity, neighbors, rel_pos, drag = _inputs(train_data, sample, args.window)
-    x_i = own_features(history, velocity).reshape(-1, model.own_mean.numel())
-    x_ij = edge_features(history, neighbors, rel_pos).reshape(-1, model.edge_mean.numel())
-    residual = drag - model.base(history)
-    model.own_mean.copy_(x_i.mean(0))
-    model.own_std.copy_(x_i.std(0).clamp_min(1e-6))
-    model.edge_mean.copy_(x_ij.mean(0))
-    model.edge_std.copy_(x_ij.std(0).clamp_min(1e-6))
-    model.residual_std.copy_(residual.std().clamp_min(1e-9))
+    _standardise(model, train_data, args.window)
     optimizer = torch.optim.Adam(model.parameters(), lr=args.learning_rate)
 
     rmse_base = _rmse(model, val_data, args.window, base=True)
@@ -281,27 +318,15 @@ def train(args: Args, winds: Mapping[str, WindBank] | None = None) -> dict:
     print(f"{arch.name} seed {args.seed}: val RMSE of the extrapolation {rmse_base:.5f} N")
     curves, steps = [], 0
     for epoch in range(1, args.epochs + 1):
-        # ALGO LOGIC: one pass over every stride-th team-step, shuffled
-        rows_all = torch.arange((epoch - 1) % args.stride, len(train_data["drag"]), args.stride)
-        order = rows_all[torch.randperm(len(rows_all), generator=generator)]
-        model.train()
-        train_loss = 0.0
-        for rows in order.split(args.batch_size):
-            history, velocity, neighbors, rel_pos, drag = _inputs(train_data, rows, args.window)
-            target = (drag - model.base(history)) / model.residual_std  # (B, n, 2)
-            loss = ((model.residual(history, velocity, neighbors, rel_pos) - target) ** 2).mean()
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            train_loss += float(loss.detach()) * len(rows)
-            steps += 1
+        train_loss, updates = _train_epoch(model, optimizer, train_data, args, epoch, generator)
+        steps += updates
         # ALGO LOGIC: the choice of epoch, on the validation fields
         model.eval()
         val_rmse = _rmse(model, val_data, args.window, base=False)
-        curves.append(dict(epoch=epoch, train_loss=train_loss / len(order), val_rmse_N=val_rmse))
+        curves.append(dict(epoch=epoch, train_loss=train_loss, val_rmse_N=val_rmse))
         print(
-            f"epoch {epoch}: losses/train_mse {train_loss / len(order):.4f} (residual std "
-            f"units), losses/val_rmse {val_rmse:.5f} N, {time.time() - t_start:.0f} s",
+            f"epoch {epoch}: losses/train_mse {train_loss:.4f} (residual std units), "
+            f"losses/val_rmse {val_rmse:.5f} N, {time.time() - t_start:.0f} s",
             flush=True,
         )
         if val_rmse < best["val_rmse_N"]:

@@ -231,6 +231,20 @@ class WindBank:
             # the host path does the same operations in the same order, with less overhead
             out = self.sample_host(field_index.numpy(), t, xy.detach().numpy().transpose(2, 0, 1))
             return torch.from_numpy(np.ascontiguousarray(out.transpose(1, 2, 0)))
+        t, w_time, frame = self._frame_weights(field_index, t, xy)
+        self._check_query(field_index, t, xy)
+        return self._trilinear(frame, w_time, xy)
+
+    def _frame_weights(
+        self, field_index: torch.Tensor, t: torch.Tensor | float, xy: torch.Tensor
+    ) -> tuple[torch.Tensor | float, torch.Tensor, torch.Tensor]:
+        """The query's time checked, its two frames' weights and first flat node index.
+
+        Returns ``t`` (a float, or a tensor of shape (E,)), the weights of the frames
+        before and after it (shape (2,), or (2, E n) per robot) and the index of the
+        earlier frame's first node in the flat store (shape (E,)).
+        """
+        E, n, _ = xy.shape
         eps = _window_eps(self.t_end)
         if isinstance(t, (int, float)) and xy.dtype == torch.float64:
             # one time for all environments (what the env asks): the frame and its weight in
@@ -254,6 +268,12 @@ class WindBank:
             wt = s - k0
             w_time = torch.stack([1 - wt, wt]).repeat_interleave(n, dim=1)  # (2, E n)
             frame = (field_index * self.num_frames + k0) * self._plane
+        return t, w_time, frame
+
+    def _check_query(
+        self, field_index: torch.Tensor, t: torch.Tensor | float, xy: torch.Tensor
+    ) -> None:
+        """Raise :class:`WindQueryError` naming the fault for a non-finite or bad-field query."""
         # NaN or inf in xy make the sum non-finite, and the slow path names the fault; one host
         # sync (a GPU run pays it once per call), on the CPU with the field range from NumPy,
         # which is cheaper than torch for a few indices
@@ -268,6 +288,11 @@ class WindBank:
         if not (math.isfinite(xy_sum) and 0 <= f_min and f_max < self.num_fields):
             self._raise_bad_query(field_index, t, xy)
 
+    def _trilinear(
+        self, frame: torch.Tensor, w_time: torch.Tensor, xy: torch.Tensor
+    ) -> torch.Tensor:
+        """Trilinear interpolation (two frames, four nodes each) at ``xy``: (E, n, 3)."""
+        E, n, _ = xy.shape
         cell = self._cells.get(xy.dtype)
         if cell is None:
             cell = torch.tensor([self.lx / self.nx, self.ly / self.ny], dtype=xy.dtype)

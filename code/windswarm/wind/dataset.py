@@ -54,58 +54,64 @@ def field_path(field_id: int, data_dir: str | Path) -> Path:
     return Path(data_dir) / f"wind_{field_id:03d}.nc"
 
 
-def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
-    """The CF/ACDD dataset of one simulated field."""
+def _data_variables(result: FieldResult, cfg: WindConfig) -> dict:
+    """u, v, p, vorticity (time, y, x) and the Reynolds number (time) with their CF attributes."""
+    dims = ("time", "y", "x")
+    return {
+        "u": (dims, result.u, {
+            "standard_name": "x_wind", "long_name": "wind velocity, x component",
+            "units": "m s-1"}),
+        "v": (dims, result.v, {
+            "standard_name": "y_wind", "long_name": "wind velocity, y component",
+            "units": "m s-1"}),
+        "p": (dims, result.p, {
+            "standard_name": "air_pressure_anomaly",
+            "long_name": "static pressure of the incompressible flow, zero spatial mean",
+            "units": "Pa",
+            "comment": "Solution of lap(p) = 2 rho (du/dx dv/dy - du/dy dv/dx) with "
+            f"rho = {AIR_DENSITY} kg m-3, computed spectrally from u and v."}),
+        "vorticity": (dims, result.vorticity, {
+            "standard_name": "atmosphere_relative_vorticity",
+            "long_name": "vorticity dv/dx - du/dy", "units": "s-1"}),
+        "reynolds_number": (("time",), result.reynolds_number, {
+            "long_name": "Reynolds number rho mean|u| L / mu",
+            "units": "1",
+            "comment": f"rho = {AIR_DENSITY} kg m-3, mu = {AIR_DYNAMIC_VISCOSITY} Pa s, "
+            f"L = {cfg.domain_length} m, mean over the stored grid nodes."}),
+    }  # fmt: skip
+
+
+def _coordinates(result: FieldResult, cfg: WindConfig) -> dict:
+    """time (CF, nominal epoch), time_s (plain seconds), y and x (m) with their attributes."""
     n = cfg.store_grid
     coord = np.arange(n) * (cfg.domain_length / n)
-    dims = ("time", "y", "x")
-    ds = xr.Dataset(
-        {
-            "u": (dims, result.u, {
-                "standard_name": "x_wind", "long_name": "wind velocity, x component",
-                "units": "m s-1"}),
-            "v": (dims, result.v, {
-                "standard_name": "y_wind", "long_name": "wind velocity, y component",
-                "units": "m s-1"}),
-            "p": (dims, result.p, {
-                "standard_name": "air_pressure_anomaly",
-                "long_name": "static pressure of the incompressible flow, zero spatial mean",
-                "units": "Pa",
-                "comment": "Solution of lap(p) = 2 rho (du/dx dv/dy - du/dy dv/dx) with "
-                f"rho = {AIR_DENSITY} kg m-3, computed spectrally from u and v."}),
-            "vorticity": (dims, result.vorticity, {
-                "standard_name": "atmosphere_relative_vorticity",
-                "long_name": "vorticity dv/dx - du/dy", "units": "s-1"}),
-            "reynolds_number": (("time",), result.reynolds_number, {
-                "long_name": "Reynolds number rho mean|u| L / mu",
-                "units": "1",
-                "comment": f"rho = {AIR_DENSITY} kg m-3, mu = {AIR_DYNAMIC_VISCOSITY} Pa s, "
-                f"L = {cfg.domain_length} m, mean over the stored grid nodes."}),
-        },
-        coords={
-            "time": ("time", result.time, {
-                "standard_name": "time", "long_name": "time since the start of the episode window",
-                "units": f"seconds since {NOMINAL_EPOCH}", "calendar": "proleptic_gregorian",
-                "units_metadata": "leap_seconds: none",
-                "axis": "T",
-                "comment": "The epoch is nominal: time is seconds from the episode start, "
-                f"which follows {cfg.spinup} s of spin-up. The auxiliary coordinate time_s "
-                "holds the same seconds as plain numbers."}),
-            "time_s": ("time", result.time, {
-                "long_name": "time since the start of the episode window, in seconds",
-                "units": "s",
-                "comment": "Same instants as time, without the nominal epoch: what plain "
-                "xarray.open_dataset users select on (ds.swap_dims(time='time_s'))."}),
-            "y": ("y", coord, {
-                "standard_name": "projection_y_coordinate", "long_name": "y position",
-                "units": "m", "axis": "Y"}),
-            "x": ("x", coord, {
-                "standard_name": "projection_x_coordinate", "long_name": "x position",
-                "units": "m", "axis": "X"}),
-        },
-    )  # fmt: skip
+    return {
+        "time": ("time", result.time, {
+            "standard_name": "time", "long_name": "time since the start of the episode window",
+            "units": f"seconds since {NOMINAL_EPOCH}", "calendar": "proleptic_gregorian",
+            "units_metadata": "leap_seconds: none",
+            "axis": "T",
+            "comment": "The epoch is nominal: time is seconds from the episode start, "
+            f"which follows {cfg.spinup} s of spin-up. The auxiliary coordinate time_s "
+            "holds the same seconds as plain numbers."}),
+        "time_s": ("time", result.time, {
+            "long_name": "time since the start of the episode window, in seconds",
+            "units": "s",
+            "comment": "Same instants as time, without the nominal epoch: what plain "
+            "xarray.open_dataset users select on (ds.swap_dims(time='time_s'))."}),
+        "y": ("y", coord, {
+            "standard_name": "projection_y_coordinate", "long_name": "y position",
+            "units": "m", "axis": "Y"}),
+        "x": ("x", coord, {
+            "standard_name": "projection_x_coordinate", "long_name": "x position",
+            "units": "m", "axis": "X"}),
+    }  # fmt: skip
+
+
+def _global_attrs(result: FieldResult, cfg: WindConfig) -> dict:
+    """The CF/ACDD global attributes that every file carries (release files: all of them)."""
     params = {f"param_{k}": v for k, v in result.params.items()}
-    ds.attrs = {
+    return {
         "Conventions": "CF-1.12, ACDD-1.3",
         "title": f"windswarm turbulent 2-D wind field {result.field_id:03d}",
         "summary": (
@@ -131,6 +137,12 @@ def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
         **provenance_attrs(),
         **params,
     }
+
+
+def to_dataset(result: FieldResult, cfg: WindConfig) -> xr.Dataset:
+    """The CF/ACDD dataset of one simulated field."""
+    ds = xr.Dataset(_data_variables(result, cfg), coords=_coordinates(result, cfg))
+    ds.attrs = _global_attrs(result, cfg)
     if not is_release(cfg, result.field_id):
         # release 2's files keep their attributes (SHA256SUMS pins their bytes); every other
         # file says what made it and carries the rest of ACDD-1.3 (windswarm.wind.release)

@@ -297,6 +297,73 @@ def _name_swaps(checks: dict[int, FieldCheck]) -> None:
             check.problems = [f"{check.path}: swapped with {other.path.name}"]
 
 
+def _trusted_files(data_dir: Path, sums: dict[str, str], report: Report) -> dict[str, bool]:
+    """The index and fingerprint files that match ``SHA256SUMS`` (name -> True).
+
+    The problems of the others (unlisted, missing, altered) are added to ``report``.
+    """
+    trusted = {}
+    for name, hint in ((INDEX_NAME, " (a split relabelled, a row deleted or edited?)"),
+                       (FINGERPRINT_NAME, "")):  # fmt: skip
+        path = data_dir / name
+        if name not in sums:
+            report.problems.append(f"{path}: not listed in {SUMS_NAME}")
+        elif not path.is_file():
+            report.problems.append(f"{path}: missing (listed in {SUMS_NAME})")
+        elif file_sha256(path) != sums[name]:
+            report.problems.append(f"{path}: wrong checksum: altered after {SUMS_NAME}{hint}")
+        else:
+            trusted[name] = True
+    return trusted
+
+
+def _check_lists_agree(
+    data_dir: Path, rows: dict[int, dict[str, str]], canonical: dict[str, str], report: Report
+) -> None:
+    """Add to ``report`` each wind file that the index and ``SHA256SUMS`` list differently."""
+    for field_id, row in rows.items():
+        name = field_path(field_id, ".").name
+        if canonical.get(name, row["sha256"]) != row["sha256"]:
+            report.problems.append(f"{data_dir / name}: {INDEX_NAME} and {SUMS_NAME} disagree")
+        elif name not in canonical:
+            report.problems.append(f"{data_dir / name}: not listed in {SUMS_NAME}")
+    for name in sorted(canonical):
+        if _file_id(name) not in rows:
+            report.problems.append(
+                f"{data_dir / name}: listed in {SUMS_NAME} but has no row in {INDEX_NAME} "
+                "(a row deleted?)"
+            )
+
+
+def _check_extra_files(
+    data_dir: Path, rows: dict[int, dict[str, str]], canonical: dict[str, str], report: Report
+) -> None:
+    """Add to ``report`` each ``wind_*.nc`` in ``data_dir`` that the index does not list."""
+    for path in sorted(data_dir.glob("wind_*.nc")):
+        if _file_id(path.name) not in rows:
+            listed = ""
+            if path.name in canonical:
+                same = file_sha256(path) == canonical[path.name]
+                listed = f"; {SUMS_NAME} lists it" + ("" if same else ", with other bytes")
+            report.problems.append(f"{path}: extra file: not in {INDEX_NAME}{listed}")
+
+
+def _present_ids(
+    data_dir: Path, ids: list[int] | None, rows: dict[int, dict[str, str]], report: Report
+) -> list[int]:
+    """The fields asked for (default: all of the index) whose files are in ``data_dir``.
+
+    None of them there is a problem, added to ``report``.
+    """
+    wanted = ids if ids is not None else sorted(rows)
+    ids = [i for i in wanted if field_path(i, data_dir).is_file()]
+    if not ids:
+        report.problems.append(
+            f"{data_dir}: none of the {len(wanted)} wind file(s) asked for is there"
+        )
+    return ids
+
+
 def verify_wind(
     data_dir: str | Path, ids: list[int] | None = None, deep: bool = True, present: bool = False
 ) -> Report:
@@ -333,46 +400,13 @@ def verify_wind(
     if problems:
         report.problems += problems
         return report
-    trusted = {}
-    for name, hint in ((INDEX_NAME, " (a split relabelled, a row deleted or edited?)"),
-                       (FINGERPRINT_NAME, "")):  # fmt: skip
-        path = data_dir / name
-        if name not in sums:
-            report.problems.append(f"{path}: not listed in {SUMS_NAME}")
-        elif not path.is_file():
-            report.problems.append(f"{path}: missing (listed in {SUMS_NAME})")
-        elif file_sha256(path) != sums[name]:
-            report.problems.append(f"{path}: wrong checksum: altered after {SUMS_NAME}{hint}")
-        else:
-            trusted[name] = True
+    trusted = _trusted_files(data_dir, sums, report)
     canonical = {n: d for n, d in sums.items() if _file_id(n) is not None}
-    for field_id, row in rows.items():
-        name = field_path(field_id, ".").name
-        if canonical.get(name, row["sha256"]) != row["sha256"]:
-            report.problems.append(f"{data_dir / name}: {INDEX_NAME} and {SUMS_NAME} disagree")
-        elif name not in canonical:
-            report.problems.append(f"{data_dir / name}: not listed in {SUMS_NAME}")
-    for name in sorted(canonical):
-        if _file_id(name) not in rows:
-            report.problems.append(
-                f"{data_dir / name}: listed in {SUMS_NAME} but has no row in {INDEX_NAME} "
-                "(a row deleted?)"
-            )
+    _check_lists_agree(data_dir, rows, canonical, report)
     if ids is None:
-        for path in sorted(data_dir.glob("wind_*.nc")):
-            if _file_id(path.name) not in rows:
-                listed = ""
-                if path.name in canonical:
-                    same = file_sha256(path) == canonical[path.name]
-                    listed = f"; {SUMS_NAME} lists it" + ("" if same else ", with other bytes")
-                report.problems.append(f"{path}: extra file: not in {INDEX_NAME}{listed}")
+        _check_extra_files(data_dir, rows, canonical, report)
     if present:
-        wanted = ids if ids is not None else sorted(rows)
-        ids = [i for i in wanted if field_path(i, data_dir).is_file()]
-        if not ids:
-            report.problems.append(
-                f"{data_dir}: none of the {len(wanted)} wind file(s) asked for is there"
-            )
+        ids = _present_ids(data_dir, ids, rows, report)
     refs = _References(data_dir, trusted.get(FINGERPRINT_NAME, False))
     checks = {}
     for field_id in ids if ids is not None else sorted(rows):
