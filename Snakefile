@@ -21,6 +21,7 @@ include: "rules/swarm.smk"
 include: "rules/train.smk"
 include: "rules/evaluate.smk"
 include: "rules/figures.smk"
+include: "rules/anticipation.smk"
 include: "rules/studies.smk"
 
 

@@ -50,9 +50,10 @@ workflow:
   # the studies of docs/studies.md (config/studies/*.yaml) that the `studies` target
   # builds; `all` is the paper's pipeline alone (2 h on 2 cores)
   studies: [conditions, budget]
-  # the conditions study also runs in the authors' wind strength (wind_data/authors; 60
-  # fields, about 80 min on 2 cores to simulate when not fetched)
-  study_winds: [authors]
+  # the releases beyond wind_data/ the conditions study also runs in: [authors] (the
+  # authors' wind strength, wind_data/authors: 60 fields, about 80 min on 2 cores to
+  # simulate) once that release is cut; it is being calibrated (its data card)
+  study_winds: []
   train_seeds: [0, 1, 2]
   extra_seeds: [0]
   sensitivity_seeds: [0]

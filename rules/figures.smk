@@ -1,4 +1,7 @@
 # ---- figures of the evaluation (paper Figs. 4-8) and the ablation table
+#
+# The ablation's rows beyond the paper: the tuned estimators (rules/evaluate.smk
+# evaluate_baselines) and the drag predictors (rules/anticipation.smk) at the paper's noise.
 
 
 rule plot_position_velocity_error:
@@ -83,8 +86,10 @@ rule plot_sensitivity_formation:
 
 
 rule plot_ablation:
+    # the rows of the table: with the paper's noise, the tuned estimators and the drag
+    # predictors (PREDICTOR_ABLATION, rules/anticipation.smk) too
     input:
-        ABLATION,
+        lambda w: ABLATION_TABLE + PREDICTOR_ABLATION,
     output:
         pdf="figures/ablation.pdf",
         png=report(
@@ -102,7 +107,7 @@ rule plot_ablation:
 
 rule make_ablation_table:
     input:
-        ABLATION_TABLE,
+        lambda w: ABLATION_TABLE + PREDICTOR_ABLATION,
     output:
         tex="figures/ablation_table.tex",
         md=report(

@@ -41,11 +41,17 @@ def workdir(tmp_path):
 def test_ablation_figure_plans_only_its_own_jobs(workdir):
     jobs = plan(workdir, "figures/ablation.pdf")
     jobs.pop("total")
+    # beyond the paper's rows: the tuned estimators at the paper's noise and the learned drag
+    # predictor with its no-neighbour ablation (3 seeds each, from one supervised data set)
     assert set(jobs) == {"generate_wind", "verify_wind_field", "train_agent",
-                         "evaluate_agent", "evaluate_classical", "plot_ablation"}  # fmt: skip
-    assert jobs["plot_ablation"] == 1
+                         "evaluate_agent", "evaluate_classical", "plot_ablation",
+                         "evaluate_baselines", "collect_drag_predictor_data",
+                         "train_drag_predictor", "evaluate_drag_predictor"}  # fmt: skip
+    assert jobs["plot_ablation"] == jobs["evaluate_baselines"] == 1
     assert jobs["train_agent"] == jobs["evaluate_agent"] == 18  # 5 x 3 seeds + 3 variants
     assert jobs["evaluate_classical"] == 3
+    assert jobs["train_drag_predictor"] == 6 and jobs["collect_drag_predictor_data"] == 1
+    assert jobs["evaluate_drag_predictor"] == 1
 
 
 def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):

@@ -20,6 +20,8 @@ No randomness and no I/O here; the bootstrap lives in :mod:`.bootstrap`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 IQM_CUT = 0.25  # fraction trimmed from each end by the interquartile mean
@@ -142,3 +144,16 @@ def cluster_means(scores: np.ndarray, clusters: np.ndarray) -> np.ndarray:
         raise ValueError(f"clusters must have shape ({scores.shape[1]},), got {clusters.shape}")
     labels = np.unique(clusters)
     return np.stack([scores[:, clusters == c].mean(axis=1) for c in labels], axis=1)
+
+
+def interior_robots(n: int) -> np.ndarray:
+    """Indices of the robots off the lattice's border, ``(side - 2)^2`` of them.
+
+    Robot ``row * side + col`` (:func:`windswarm.swarm.formation.lattice`); 9 of 25.
+    """
+    side = math.isqrt(n)
+    if side * side != n or side < 3:
+        raise ValueError(f"n = {n}: interior robots need a square lattice of side >= 3")
+    rows, cols = np.divmod(np.arange(n), side)
+    inner = (rows > 0) & (rows < side - 1) & (cols > 0) & (cols < side - 1)
+    return np.flatnonzero(inner)

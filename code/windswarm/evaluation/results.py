@@ -99,7 +99,7 @@ def load_results(
         Recorded variables to read (see :data:`~windswarm.evaluation.protocol.RECORDED`).
     robots : {"all", "interior"}
         Robots averaged: every one, or those off the lattice's border
-        (:func:`windswarm.studies.scores.interior_robots`, recorded as the ``robots``
+        (:func:`windswarm.evaluation.metrics.interior_robots`, recorded as the ``robots``
         attribute; results of other robots are not combined).
     names : sequence of str, optional
         The name to group each file under (one per path), instead of its ``name``
@@ -158,8 +158,7 @@ def _robot_subset(n: int, robots: str, path) -> np.ndarray:
     """Indices of the ``robots`` of an ``n``-robot team."""
     if robots != "interior":
         raise ResultsError(f"robots = {robots!r}: choose all or interior")
-    # imported here: windswarm.studies.scores reads this module
-    from windswarm.studies.scores import interior_robots
+    from windswarm.evaluation.metrics import interior_robots
 
     try:
         return interior_robots(n)

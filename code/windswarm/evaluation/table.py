@@ -9,7 +9,9 @@
   a mean-Re row, one row per method: the paper's rows (Table I) first, then the
   classical controllers, then the classical estimators of
   :mod:`windswarm.evaluation.baselines` (their constants chosen on validation, named in the
-  label), then the learned variants beyond the paper, in separate blocks. Each cell is
+  label), then the learned variants beyond the paper, then the drag predictors of
+  :mod:`windswarm.studies.drag_predictor` (cooperative and without neighbours, their
+  constants named in the label), in separate blocks. Each cell is
   the estimate and half the width of its 95 % CI; the CSV has both ends. One estimator
   for the whole table (``evaluation.estimator``: the mean by default) and one CI unit
   (``evaluation.ci_unit``: the wind field by default); the caption says which.
@@ -56,6 +58,8 @@ PAPER_RE = (3.9e6, 4.3e6, 4.4e6, 5.6e6, 5.2e6, 5.3e6, 6.6e6)
 # the tuned rows of windswarm.evaluation.baselines at the profile's (the paper's) noise
 ESTIMATORS = ("residual", "decoded_tracking_reward", "decoded_tracking_position")
 ESTIMATORS += ("extrapolating", "lowpass_observer", "fused_observer")
+# the learned drag predictors (windswarm.studies.drag_predictor.LEARNED), at the same noise
+PREDICTORS = ("drag_predictor", "drag_predictor_noneigh")
 BLOCKS = (
     ("paper", "Methods of the paper (Table I)", tuple(PAPER_TABLE)),
     ("classical", "Classical controllers (not in the paper)", ("observer", "integral", "oracle")),
@@ -64,6 +68,11 @@ BLOCKS = (
         "beyond",
         "Learned variants beyond the paper",
         ("residual_dob", "full_prevcomp", "mlp_base_prevcomp"),
+    ),
+    (
+        "predictors",
+        "Learned drag predictors beyond the paper (supervised, epoch chosen on validation)",
+        PREDICTORS,
     ),
 )
 PRIVILEGED = ("oracle",)  # reads the true drag: shown as the floor, never bold
@@ -109,9 +118,10 @@ def ordered_rows(names: list[str]) -> list[tuple[str, str]]:
 
 
 def row_label(name: str, results: dict[str, xr.Dataset]) -> str:
-    """The table label of ``name``: the shipped method's, or for a tuned estimator (the
-    ``estimators`` block) its record's, which names the constants chosen on validation."""
-    if name in ESTIMATORS and name in results:
+    """The table label of ``name``: the shipped method's, or for a tuned estimator or a drag
+    predictor (the ``estimators`` and ``predictors`` blocks) its record's, which names the
+    constants (chosen on validation)."""
+    if name in (*ESTIMATORS, *PREDICTORS) and name in results:
         return str(results[name].attrs.get("label") or name)
     return LABELS.get(name, name)
 
@@ -327,32 +337,69 @@ def write_tex(table: Table, results: dict[str, xr.Dataset], path: Path) -> None:
 # ---- the comparison with the paper
 
 
-def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
-    """Our mean next to the paper's Table I, and both as ratios to tracking only."""
-    first = next(iter(results.values()))
-    stats = first.attrs["stats"]
-    time = first["time"].values
-    fits = [t for t in PAPER_TIMES if t <= time[-1] + 1.01 * (time[1] - time[0])]
-    rows = [time_index(time, t) for t in fits]
-    names = [n for n in PAPER_TABLE if n in results]
-    cols = [f"{t:g} s" for t in PAPER_TIMES] + ["10-60 s avg"]
+@dataclass
+class _Comparison:
+    """What every section of ``paper_comparison.md`` reads.
 
-    # the 10-60 s average of both tables, when the episodes reach 60 s
-    later = [j for j, t in enumerate(fits) if t > 0] if len(fits) == len(PAPER_TIMES) else []
+    Attributes
+    ----------
+    results : dict of str to Dataset
+    fits : list of float
+        The paper's table times the episodes reach, s.
+    rows : list of int
+        Record row of each of ``fits``.
+    later : list of int
+        Indices into ``fits`` of the instants after 0 s that the 10-60 s average takes,
+        when the episodes reach 60 s (else empty: no average).
+    columns : list of str
+        The paper's times and the average, as column titles.
+    names : list of str
+        The paper's methods that were evaluated, in Table I's order.
+    """
 
-    def ours(name: str) -> np.ndarray:  # (S, E, len(fits) [+ 1]): instants [, their average]
-        x = results[name][VARIABLE].transpose("seed", "episode", "time").values[:, :, rows]
-        if not later:
+    results: dict[str, xr.Dataset]
+    fits: list[float]
+    rows: list[int]
+    later: list[int]
+    columns: list[str]
+    names: list[str]
+
+    @classmethod
+    def of(cls, results: dict[str, xr.Dataset]) -> _Comparison:
+        time = next(iter(results.values()))["time"].values
+        fits = [t for t in PAPER_TIMES if t <= time[-1] + 1.01 * (time[1] - time[0])]
+        # the 10-60 s average of both tables, when the episodes reach 60 s
+        later = [j for j, t in enumerate(fits) if t > 0] if len(fits) == len(PAPER_TIMES) else []
+        return cls(
+            results,
+            fits,
+            [time_index(time, t) for t in fits],
+            later,
+            [f"{t:g} s" for t in PAPER_TIMES] + ["10-60 s avg"],
+            [n for n in PAPER_TABLE if n in results],
+        )
+
+    def ours(self, name: str) -> np.ndarray:
+        """(S, E, len(fits) [+ 1]): the error at the instants [, their average], m."""
+        x = self.results[name][VARIABLE].transpose("seed", "episode", "time").values
+        x = x[:, :, self.rows]
+        if not self.later:
             return x
-        return np.concatenate([x, x[:, :, later].mean(axis=2, keepdims=True)], axis=2)
+        return np.concatenate([x, x[:, :, self.later].mean(axis=2, keepdims=True)], axis=2)
 
-    def paper(name: str) -> np.ndarray:
-        values = np.array(PAPER_TABLE[name])[: len(fits)]
-        return np.append(values, values[later].mean()) if later else values
+    def paper(self, name: str) -> np.ndarray:
+        """The paper's values at the instants [, their average], m."""
+        values = np.array(PAPER_TABLE[name])[: len(self.fits)]
+        return np.append(values, values[self.later].mean()) if self.later else values
 
-    def pad(cells: list[str]) -> list[str]:  # paper times (and average) the episodes miss
-        return cells + ["—"] * (len(cols) - len(cells))
+    def pad(self, cells: list[str]) -> list[str]:
+        """``cells`` with a dash for each paper time (and the average) the episodes miss."""
+        return cells + ["—"] * (len(self.columns) - len(cells))
 
+
+def _comparison_means(c: _Comparison) -> list[str]:
+    """The title, the note and the section of mean errors, ours / the paper's."""
+    first = next(iter(c.results.values()))
     lines = [
         "# Our ablation next to the paper's Table I",
         "",
@@ -366,22 +413,29 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         "",
         "## Mean position error (m)",
         "",
-        "| method | seeds | " + " | ".join(cols) + " |",
-        "|---|---|" + "---|" * len(cols),
+        "| method | seeds | " + " | ".join(c.columns) + " |",
+        "|---|---|" + "---|" * len(c.columns),
     ]
-    re = first["reynolds"].mean("episode").values[rows]
-    re_paper = [PAPER_RE[PAPER_TIMES.index(t)] for t in fits]
+    re = first["reynolds"].mean("episode").values[c.rows]
+    re_paper = [PAPER_RE[PAPER_TIMES.index(t)] for t in c.fits]
     re_cells = [
         f"{_re_text(a, False)} / {_re_text(b, False)}" for a, b in zip(re, re_paper, strict=True)
     ]
-    lines.append("| *mean Re* | | " + " | ".join(pad(re_cells)) + " |")
-    for name in names:
-        mean = metrics.aggregate_mean(ours(name))
-        cells = [f"{a:.3f} / {b:.3f}" for a, b in zip(mean, paper(name), strict=True)]
-        seeds = results[name].sizes["seed"] if results[name].attrs["learned"] else "—"
-        lines.append(f"| {LABELS[name]} | {seeds} | " + " | ".join(pad(cells)) + " |")
+    lines.append("| *mean Re* | | " + " | ".join(c.pad(re_cells)) + " |")
+    for name in c.names:
+        mean = metrics.aggregate_mean(c.ours(name))
+        cells = [f"{a:.3f} / {b:.3f}" for a, b in zip(mean, c.paper(name), strict=True)]
+        ds = c.results[name]
+        seeds = ds.sizes["seed"] if ds.attrs["learned"] else "—"
+        lines.append(f"| {LABELS[name]} | {seeds} | " + " | ".join(c.pad(cells)) + " |")
+    return lines
 
-    lines += [
+
+def _comparison_ratios(c: _Comparison) -> list[str]:
+    """The section of ratios to tracking only, ours with a paired CI / the paper's."""
+    results = c.results
+    stats = next(iter(results.values())).attrs["stats"]
+    lines = [
         "",
         "## Ratio to tracking only (dimensionless)",
         "",
@@ -392,38 +446,43 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         "of the six instants 10, 20, ..., 60 s (not the whole-episode mean). At 0 s every robot "
         "of ours starts on its target, so no ratio exists.",
         "",
-        "| method | " + " | ".join(cols) + " |",
-        "|---|" + "---|" * len(cols),
+        "| method | " + " | ".join(c.columns) + " |",
+        "|---|" + "---|" * len(c.columns),
     ]
-    if "tracking" in results:
-        base = _paired(results, ours("tracking"))
-        for name in names:
-            if name == "tracking":
-                continue
-            rng = np.random.default_rng(stats["seed"])
-            point, ci = bootstrap.ratio_ci(
-                _paired(results, ours(name)),
-                base,
-                metrics.aggregate_mean,
-                stats["bootstrap_reps"],
-                rng,
-                stats["confidence"],
+    if "tracking" not in results:
+        return lines + ["| (tracking only was not evaluated) |" + " |" * len(c.columns)]
+    base = _paired(results, c.ours("tracking"))
+    for name in c.names:
+        if name == "tracking":
+            continue
+        rng = np.random.default_rng(stats["seed"])
+        point, ci = bootstrap.ratio_ci(
+            _paired(results, c.ours(name)),
+            base,
+            metrics.aggregate_mean,
+            stats["bootstrap_reps"],
+            rng,
+            stats["confidence"],
+        )
+        theirs = c.paper(name) / c.paper("tracking")
+        cells = []
+        for j in range(len(point)):
+            mine = (
+                "—"
+                if not np.isfinite(point[j])
+                else (f"{point[j]:.2f} [{ci[0, j]:.2f}, {ci[1, j]:.2f}]")
             )
-            theirs = paper(name) / paper("tracking")
-            cells = []
-            for j in range(len(point)):
-                mine = (
-                    "—"
-                    if not np.isfinite(point[j])
-                    else (f"{point[j]:.2f} [{ci[0, j]:.2f}, {ci[1, j]:.2f}]")
-                )
-                cells.append(f"{mine} / {theirs[j]:.2f}")
-            lines.append(f"| {LABELS[name]} | " + " | ".join(pad(cells)) + " |")
-    else:
-        lines.append("| (tracking only was not evaluated) |" + " |" * len(cols))
+            cells.append(f"{mine} / {theirs[j]:.2f}")
+        lines.append(f"| {LABELS[name]} | " + " | ".join(c.pad(cells)) + " |")
+    return lines
 
+
+def _comparison_differences(c: _Comparison) -> list[str]:
+    """The section on what differs from the paper's protocol."""
+    first = next(iter(c.results.values()))
+    time = first["time"].values
     swarm = json.loads(first.attrs["swarm_config"])
-    lines += [
+    lines = [
         "",
         "## What differs from the paper's protocol",
         "",
@@ -440,10 +499,17 @@ def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
         "- The error is averaged over all robots of the team (the authors' ablation script "
         "used the 9 interior robots of the 5 x 5 grid).",
     ]
-    if len(fits) == len(PAPER_TIMES):
+    if len(c.fits) == len(PAPER_TIMES):
         lines.append(f"- The 60 s column reads the last step, {time[-1]:.2f} s (the authors' 899).")
     else:
         lines.append(f"- The episodes end at {time[-1]:.2f} s: later paper times are '—'.")
+    return lines
+
+
+def write_comparison(results: dict[str, xr.Dataset], path: Path) -> None:
+    """Our mean next to the paper's Table I, and both as ratios to tracking only."""
+    c = _Comparison.of(results)
+    lines = _comparison_means(c) + _comparison_ratios(c) + _comparison_differences(c)
     path.write_text("\n".join(lines) + "\n")
 
 

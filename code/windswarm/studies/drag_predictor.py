@@ -29,6 +29,13 @@ and crossed, as :mod:`windswarm.evaluation.bootstrap`). Reported:
 
 writes ``summary.csv`` (one row per level and method), ``differences.csv``,
 ``drag_predictor.json`` (everything, with the checkpoints' sha256) and ``README.md``.
+
+The workflow (``rules/anticipation.smk``) runs the same in steps: ``--collect-data`` writes
+the supervised data once (:data:`TRAIN_SETTINGS`, the shipped checkpoints' settings), the
+trainings read it, ``--records-only`` writes one noise level's records (:func:`runs`), and
+the table is the command above with ``--reuse``, which evaluates nothing when every record
+is there. The workflow imports this module to plan, so torch is imported only inside the
+functions that run.
 """
 
 from __future__ import annotations
@@ -43,13 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from windswarm.config import load_config
-from windswarm.evaluation import protocol
-from windswarm.evaluation.run import evaluate_controller, load_protocol_winds, settings
-from windswarm.studies.scores import field_scores, interval
 from windswarm.swarm.config import NOISE_PRESETS
-from windswarm.swarm.controllers import DisturbanceObserver, Oracle, resolve_controller
-from windswarm.training import checkpoint as ckpt
-from windswarm.training.drag_predictor import load_drag_predictor
 
 # level -> (position m, velocity m/s, pressure Pa) standard deviations
 NOISE_LEVELS = {
@@ -65,6 +66,39 @@ CONTRASTS = (
     ("drag_predictor_noneigh", "extrapolating"),
     ("extrapolating", "oracle"),
 )
+# the settings of the shipped checkpoints (their sidecars' ``train``) where they differ from
+# the defaults of windswarm.training.drag_predictor.Args: the workflow collects and trains
+# with them (tests/studies/test_anticipation_plan.py checks them against the sidecars)
+TRAIN_SETTINGS = {"train_episodes": 24, "epochs": 4}
+
+
+def runs(seeds: list[int]) -> list[tuple[str, int]]:
+    """(method, training seed) of every record of one noise level, in evaluation order."""
+    return [(name, 0) for name in CLASSICAL] + [(n, s) for n in LEARNED for s in seeds]
+
+
+def record_path(records: str | Path, level: str, name: str, seed: int) -> Path:
+    """The record of ``name`` (training seed ``seed``) at noise ``level`` under ``records``."""
+    return Path(records) / level / f"{name}_seed{seed}.nc"
+
+
+def training_flags(name: str) -> list[str]:
+    """The command-line flags of ``python -m windswarm.training.drag_predictor`` that train
+    ``name`` (a member of :data:`LEARNED`) with :data:`TRAIN_SETTINGS`, seed and paths aside."""
+    if name not in LEARNED:
+        raise ValueError(f"{name!r}: not a drag predictor ({', '.join(LEARNED)})")
+    flags = ["--neighbours" if name == LEARNED[0] else "--no-neighbours"]
+    for key, value in TRAIN_SETTINGS.items():
+        flags += ["--" + key.replace("_", "-"), str(value)]
+    return flags
+
+
+def predictor_label(label: str, window: int, hidden: int, base_gain: float) -> str:
+    """A learned row's table label, naming its constants (the epoch was chosen on validation)."""
+    return (
+        f"{label} (window {window}, hidden {hidden}, gain {base_gain:g}; "
+        "epoch chosen on validation)"
+    )
 
 
 def paired_bootstrap(
@@ -115,13 +149,19 @@ def paired_bootstrap(
 
 def _controllers(checkpoints: Path, seeds: list[int]):
     """(name, seed, controller factory, checkpoint or None) of every evaluated method."""
-    out = [
-        ("observer", 0, DisturbanceObserver, None),
-        ("extrapolating", 0, resolve_controller("extrapolating", "--method"), None),
-        ("oracle", 0, Oracle, None),
-    ]
-    for name in LEARNED:
-        for seed in seeds:
+    from windswarm.swarm.controllers import DisturbanceObserver, Oracle, resolve_controller
+    from windswarm.training.drag_predictor import load_drag_predictor
+
+    classical = {
+        "observer": DisturbanceObserver,
+        "extrapolating": resolve_controller("extrapolating", "--method"),
+        "oracle": Oracle,
+    }
+    out = []
+    for name, seed in runs(seeds):
+        if name in classical:
+            out.append((name, seed, classical[name], None))
+        else:
             path = checkpoints / name / f"seed{seed}.pt"
             out.append((name, seed, lambda p=path: load_drag_predictor(p), path))
     return out
@@ -139,8 +179,13 @@ def evaluate_level(
     """Run (or reuse) every method's record at one noise level; name -> record paths.
 
     ``split = "val"`` runs the same protocol in the validation fields (for the choice of
-    the hyper-parameters, never with the test fields).
+    the hyper-parameters, never with the test fields). A learned record's ``label`` names
+    its constants (:func:`predictor_label`), as the tuned estimators' records do.
     """
+    from windswarm.evaluation import protocol
+    from windswarm.evaluation.run import evaluate_controller, load_protocol_winds, settings
+    from windswarm.training import checkpoint as ckpt
+
     cfg, profile_swarm = settings(config)
     cfg = dataclasses.replace(cfg, split=split)
     pos, vel, pres = NOISE_LEVELS[level]
@@ -153,16 +198,21 @@ def evaluate_level(
     winds = None
     paths: dict[str, list[Path]] = {}
     for name, seed, make, checkpoint in _controllers(checkpoints, seeds):
-        path = records / level / f"{name}_seed{seed}.nc"
+        path = record_path(records, level, name, seed)
         paths.setdefault(name, []).append(path)
         if reuse and path.is_file():
             continue
         winds = winds or load_protocol_winds(config, cfg)
         attrs = {"noise_level": level}
+        controller = make()
         if checkpoint is not None:
             attrs.update(checkpoint=str(checkpoint), checkpoint_sha256=ckpt.sha256_file(checkpoint))
+            arch = controller.model.arch
+            attrs["label"] = predictor_label(
+                controller.label, arch.window, arch.hidden, arch.base_gain
+            )
         ds = evaluate_controller(
-            make(),
+            controller,
             config,
             cfg=cfg,
             swarm_cfg=swarm_cfg,
@@ -179,6 +229,8 @@ def evaluate_level(
 
 def level_scores(paths: dict[str, list[Path]]) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """(seeds, fields) headline scores per method, m, and the field ids."""
+    from windswarm.studies.scores import field_scores
+
     scores, ids = {}, None
     for name, files in paths.items():
         rows = []
@@ -194,6 +246,8 @@ def level_scores(paths: dict[str, list[Path]]) -> tuple[dict[str, np.ndarray], n
 
 def analyse(scores: dict[str, np.ndarray], reps: int, seed: int) -> dict:
     """Means, paired differences and the share of the gap closed, at one level."""
+    from windswarm.studies.scores import interval
+
     methods = {}
     for name, s in scores.items():
         mean, low, high = interval(s, reps, seed)
@@ -292,7 +346,18 @@ def write_outputs(out_dir: Path, results: dict) -> list[Path]:
     return written
 
 
-def main(argv: list[str] | None = None) -> int:
+def collect_data(config_path: str, data: Path) -> Path:
+    """The drag predictors' supervised data (train and validation rollouts) with
+    :data:`TRAIN_SETTINGS`, made at ``data`` unless it is there with the same settings
+    (:func:`windswarm.training.drag_predictor.make_data`, which every training reads)."""
+    from windswarm.training.drag_predictor import Args, make_data
+
+    args = Args(config=config_path, data=str(data), **TRAIN_SETTINGS)
+    make_data(args, load_config(config_path))
+    return data
+
+
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--config", required=True, help="profile YAML (evaluation, swarm)")
     p.add_argument("--noise", nargs="+", default=["paper"], choices=list(NOISE_LEVELS))
@@ -304,7 +369,7 @@ def main(argv: list[str] | None = None) -> int:
         default=Path("results/drag_predictor"),
         help="folder of the evaluation records (netCDF)",
     )
-    p.add_argument("--out-dir", type=Path, required=True, help="summary folder")
+    p.add_argument("--out-dir", type=Path, help="summary folder")
     p.add_argument("--reuse", action="store_true", help="keep records already written")
     p.add_argument(
         "--split",
@@ -312,18 +377,48 @@ def main(argv: list[str] | None = None) -> int:
         choices=["test", "val"],
         help="test (the frozen evaluation) or val (choosing hyper-parameters)",
     )
+    p.add_argument(
+        "--records-only",
+        action="store_true",
+        help="write the records of the --noise levels and stop (no summary, no --out-dir)",
+    )
+    p.add_argument(
+        "--collect-data",
+        type=Path,
+        metavar="PATH",
+        help="only collect the training data to PATH (the settings of TRAIN_SETTINGS)",
+    )
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: the study (module docstring), or one of its workflow steps."""
+    p = _parser()
     args = p.parse_args(argv)
+    if args.collect_data is not None:
+        print(f"wrote {collect_data(args.config, args.collect_data)}")
+        return 0
+    if args.out_dir is None and not args.records_only:
+        p.error("--out-dir is required (unless --records-only or --collect-data)")
+
+    from windswarm.evaluation.run import settings
+    from windswarm.swarm.controllers import resolve_controller
+    from windswarm.training import checkpoint as ckpt
 
     config = load_config(args.config)
     cfg, _ = settings(config)
     results: dict = {"levels": {}, "checkpoints": {}}
     for level in args.noise:
         paths = evaluate_level(
-            config, level, args.records, args.checkpoints, args.seeds, args.reuse
+            config, level, args.records, args.checkpoints, args.seeds, args.reuse, args.split
         )
+        if args.records_only:
+            continue
         scores, ids = level_scores(paths)
         results["levels"][level] = analyse(scores, cfg.bootstrap_reps, cfg.seed)
         results["field_ids"] = [int(i) for i in ids]
+    if args.records_only:
+        return 0
     for name in LEARNED:
         for seed in args.seeds:
             path = args.checkpoints / name / f"seed{seed}.pt"

@@ -18,13 +18,13 @@ second level when there are several.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from windswarm.evaluation import bootstrap, metrics
+from windswarm.evaluation.metrics import interior_robots
 from windswarm.evaluation.results import ResultsError, time_index
 
 
@@ -33,19 +33,6 @@ def instants(attrs: dict) -> tuple[float, ...]:
     (the default profile's 10, ..., 60 s are the headline's '10-60 s avg')."""
     times = json.loads(attrs["eval_config"])["table_times"]
     return tuple(float(t) for t in times if t > 0)
-
-
-def interior_robots(n: int) -> np.ndarray:
-    """Indices of the robots off the lattice's border, ``(side - 2)^2`` of them.
-
-    Robot ``row * side + col`` (:func:`windswarm.swarm.formation.lattice`); 9 of 25.
-    """
-    side = math.isqrt(n)
-    if side * side != n or side < 3:
-        raise ValueError(f"n = {n}: interior robots need a square lattice of side >= 3")
-    rows, cols = np.divmod(np.arange(n), side)
-    inner = (rows > 0) & (rows < side - 1) & (cols > 0) & (cols < side - 1)
-    return np.flatnonzero(inner)
 
 
 def field_scores(path: str | Path, robots: str = "all") -> tuple[np.ndarray, np.ndarray, dict]:
