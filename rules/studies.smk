@@ -17,33 +17,13 @@ COND = STUDIES_PLAN.conditions
 BUDGET = STUDIES_PLAN.budget
 COND_DIR = COND.folder
 BUDGET_DIR = BUDGET.folder
-_plan_outputs = functools.partial(
-    STUDIES_PLAN.outputs,
+STUDY_COMPACT = f"{RESULTS}/compact"  # the studies' compact per-episode results
+# the names the Snakefile and rules/evaluate.smk call: the figures and tables, the compact
+# per-episode results and the wind releases the conditions study adds
+studies_output = functools.partial(
+    STUDIES_PLAN.targets,
     f"{RESULTS}/reference_check_studies.md" if RECORDED_REFERENCE else None,
 )
-
-
-STUDY_COMPACT = f"{RESULTS}/compact"  # the studies' compact per-episode results
-
-
-def studies_output():
-    """The studies' figures and tables, their compact per-episode results, and the wind
-    releases they add, verified and plotted."""
-    built = STUDIES_PLAN.studies
-    winds = COND.wind_dirs() if "conditions" in built else {}
-    extra = [f"{COND_DIR}/verified/{d}/all.txt" for d in winds]
-    extra += ["figures/re_evolution_releases.pdf"] if winds else []
-    if "conditions" in built:
-        extra += [
-            f"{STUDY_COMPACT}/conditions/{c}/position_error.csv"
-            for c in COND.conditions
-        ]
-    if "budget" in built:
-        extra.append(f"{STUDY_COMPACT}/budget/position_error.csv")
-    return _plan_outputs() + extra
-
-
-# the names the Snakefile and rules/evaluate.smk call
 study_learned_results = STUDIES_PLAN.learned_results
 study_checkpoints = STUDIES_PLAN.checkpoints
 
@@ -57,33 +37,6 @@ wildcard_constraints:
 # checked against their committed manifests as the profile's own are (rules/wind.smk).
 STUDY_WINDS = COND.wind_dirs()
 COND_WINDS = {c: COND.wind_dir(c) or WIND_DIR for c in COND.conditions}
-
-
-def condition_verified(condition, ids):
-    """Markers of ``condition``'s wind fields checked against their release's manifests."""
-    folder = COND_WINDS[condition]
-    if folder == WIND_DIR:
-        return verified_winds(ids)
-    return [f"{COND_DIR}/verified/{folder}/wind_{i}.ok" for i in ids]
-
-
-def condition_eval_winds(w):
-    return [ancient(f"{COND_WINDS[w.condition]}/index.csv")] + condition_verified(
-        w.condition, TEST_IDS
-    )
-
-
-def condition_training_inputs(checkpoint, profile):
-    """As training_inputs, with the condition's own winds; a shipped checkpoint needs none."""
-
-    def inputs(w):
-        if Path(checkpoint.format(**w)).is_file():
-            return []
-        folder = COND_WINDS[w.condition]
-        winds = [f"{folder}/index.csv"] + condition_verified(w.condition, TRAIN_IDS)
-        return [profile.format(**w)] + winds
-
-    return inputs
 
 
 if STUDY_WINDS:
@@ -177,9 +130,17 @@ rule study_profile_condition:
 
 rule train_condition:
     input:
-        condition_training_inputs(
-            f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
-            f"{COND_DIR}/{{condition}}/profile.yaml",
+        # as training_inputs: a shipped checkpoint needs no winds, so it is not retrained
+        lambda w: (
+            []
+            if Path(
+                f"{CKPT}/conditions/{w.condition}/{w.model}/seed{w.seed}.pt"
+            ).is_file()
+            else [
+                f"{COND_DIR}/{w.condition}/profile.yaml",
+                f"{COND_WINDS[w.condition]}/index.csv",
+                *COND.verified(w.condition, TRAIN_IDS),
+            ]
         ),
     output:
         pt=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
@@ -201,7 +162,10 @@ rule train_condition:
 
 rule evaluate_condition:
     input:
-        condition_eval_winds,
+        lambda w: [
+            ancient(f"{COND_WINDS[w.condition]}/index.csv"),
+            *COND.verified(w.condition, TEST_IDS),
+        ],
         profile=f"{COND_DIR}/{{condition}}/profile.yaml",
         ckpt=f"{CKPT}/conditions/{{condition}}/{{model}}/seed{{seed}}.pt",
     output:
@@ -215,7 +179,10 @@ rule evaluate_condition:
 
 rule evaluate_condition_classical:
     input:
-        condition_eval_winds,
+        lambda w: [
+            ancient(f"{COND_WINDS[w.condition]}/index.csv"),
+            *COND.verified(w.condition, TEST_IDS),
+        ],
         profile=f"{COND_DIR}/{{condition}}/profile.yaml",
     output:
         nc=f"{COND_DIR}/{{condition}}/eval/classical/{{controller}}.nc",
@@ -230,7 +197,10 @@ rule evaluate_condition_baselines:
     # the section-1 baselines in a condition's winds, constants as chosen on release 2's
     # validation fields (committed choices.csv), at the condition's noise level
     input:
-        condition_eval_winds,
+        lambda w: [
+            ancient(f"{COND_WINDS[w.condition]}/index.csv"),
+            *COND.verified(w.condition, TEST_IDS),
+        ],
         profile=f"{COND_DIR}/{{condition}}/profile.yaml",
         choices=f"{BASELINE_DIR}/choices.csv",
     output:
@@ -416,13 +386,9 @@ rule plot_budget:
 
 # ---- compact per-episode results (windswarm export-results): one folder per condition,
 # as each is its own protocol (its winds, its noise, its robots)
-def _condition_records(w):
-    return [f"{c}:{m}:{p}" for c, m, p in COND.records() if c == w.condition]
-
-
 rule export_condition:
     input:
-        lambda w: sorted({p for c, _, p in COND.records() if c == w.condition}),
+        lambda w: sorted({r.split(":", 2)[2] for r in COND.export_records(w.condition)}),
     output:
         expand(
             f"{STUDY_COMPACT}/conditions/{{{{condition}}}}/{{file}}",
@@ -431,8 +397,8 @@ rule export_condition:
     log:
         f"{RESULTS}/logs/export_condition/{{condition}}.log",
     params:
-        records=_condition_records,
-        robots=lambda w: COND.study["conditions"][w.condition].get("robots", "all"),
+        records=lambda w: COND.export_records(w.condition),
+        robots=lambda w: COND.robots(w.condition),
         folder=lambda w, output: os.path.dirname(output[0]),
     shell:
         "windswarm export-results --record {params.records:q} --record-keys condition method"

@@ -197,3 +197,39 @@ def test_a_condition_naming_an_unknown_release_is_refused(tmp_path):
     )
     with pytest.raises(ConfigError, match=r"conditions.a.winds = 'stronger': no such entry"):
         load_study(path)
+
+
+def test_a_release_condition_reads_its_own_verified_winds_and_exports_its_own_cells():
+    p = ConditionsPlan(WINDS_STUDY, "res", "ckpt", ("strong",))
+    assert p.verified("noise", ["006"]) == ["res/verified/wind_006.ok"]  # the main pipeline's
+    assert p.verified("strong_noise", ["006"]) == [
+        "res/studies/conditions/verified/winds/strong/wind_006.ok"
+    ]
+    assert p.robots("interior") == "interior" and p.robots("strong_ours") == "all"
+    records = p.export_records("strong_ours")
+    assert records and all(r.startswith("strong_ours:") for r in records)
+    assert "strong_ours:residual:res/studies/conditions/strong_ours/eval/baselines/residual.nc" in (
+        records
+    )
+
+
+def test_the_studies_target_adds_compact_results_and_the_releases():
+    cond = ConditionsPlan(WINDS_STUDY, "res", "ckpt", ("strong",))
+    budget = BudgetPlan(
+        {"multiples": [1, 2], "runs": {"full": {"seeds": [0], "up_to": 2}},
+         "controllers": ["tracking"]}, "res", "ckpt", 100)  # fmt: skip
+    plan = StudiesPlan(["conditions", "budget"], cond, budget)
+    targets = plan.targets("res/check.md")
+    assert targets[: len(plan.outputs("res/check.md"))] == plan.outputs("res/check.md")
+    compact = [t for t in targets if "/compact/" in t]
+    assert len(compact) == len(cond.conditions) + 1
+    assert "res/compact/conditions/strong_noise/position_error.csv" in compact
+    assert "res/compact/budget/position_error.csv" in compact
+    assert targets[-2:] == [
+        "res/studies/conditions/verified/winds/strong/all.txt",
+        "figures/re_evolution_releases.pdf",
+    ]
+    off = StudiesPlan(["budget"], ConditionsPlan(WINDS_STUDY, "res", "ckpt"), budget)
+    assert off.wind_outputs() == [] and off.compact_outputs() == [
+        "res/compact/budget/position_error.csv"
+    ]

@@ -37,6 +37,7 @@ BASELINE = "ours"  # the conditions study's baseline condition
 SIMULATOR_SECTIONS = ("swarm", "evaluation", "wind", "wind_dir")
 CONDITION_OUTPUTS = ["figures/conditions.pdf", "figures/conditions_table.md"]
 BUDGET_OUTPUTS = ["figures/budget.pdf", "figures/budget_table.md"]
+RELEASES_FIGURE = "figures/re_evolution_releases.pdf"  # Re(t) of every wind release
 
 
 def study_file(config_dir: str | Path, name: str) -> str:
@@ -101,6 +102,23 @@ class ConditionsPlan:
             if self.wind_dir(c):
                 out.setdefault(self.wind_dir(c), c)
         return out
+
+    def verified(self, condition: str, ids: list[str]) -> list[str]:
+        """Markers of ``condition``'s wind fields ``ids`` checked against their release's
+        manifests: the main pipeline's (``results_dir/verified``) in the profile's winds,
+        the study's (``folder/verified/<wind folder>``) in a release it adds."""
+        winds = self.wind_dir(condition)
+        if winds is None:
+            return [f"{self.results_dir}/verified/wind_{i}.ok" for i in ids]
+        return [f"{self.folder}/verified/{winds}/wind_{i}.ok" for i in ids]
+
+    def robots(self, condition: str) -> str:
+        """The robots ``condition`` scores: ``all`` or ``interior``."""
+        return self.study["conditions"][condition].get("robots", "all")
+
+    def export_records(self, condition: str) -> list[str]:
+        """``condition:method:record`` of ``condition``'s cells (``windswarm export-results``)."""
+        return [f"{c}:{m}:{path}" for c, m, path in self.records() if c == condition]
 
     def seeds(self, condition: str) -> list[int]:
         """The training seeds of ``condition``'s models (default: the study's)."""
@@ -330,3 +348,28 @@ class StudiesPlan:
         if reference_check and self.studies:
             paths.append(reference_check)
         return paths
+
+    def targets(self, reference_check: str | None = None) -> list[str]:
+        """Everything the ``studies`` target builds: :meth:`outputs`, the compact results and
+        the wind releases the conditions study adds."""
+        return self.outputs(reference_check) + self.compact_outputs() + self.wind_outputs()
+
+    def compact_outputs(self) -> list[str]:
+        """The built studies' compact per-episode results (``results_dir/compact``): one
+        folder per condition (each its own protocol), one for the budget."""
+        out = []
+        if "conditions" in self.studies:
+            cond = self.conditions
+            out += [f"{cond.results_dir}/compact/conditions/{c}/position_error.csv"
+                    for c in cond.conditions]  # fmt: skip
+        if "budget" in self.studies:
+            out.append(f"{self.budget.results_dir}/compact/budget/position_error.csv")
+        return out
+
+    def wind_outputs(self) -> list[str]:
+        """The wind releases the conditions study adds, verified, and their Re figure."""
+        if "conditions" not in self.studies or not self.conditions.wind_dirs():
+            return []
+        folders = self.conditions.wind_dirs()
+        verified = [f"{self.conditions.folder}/verified/{d}/all.txt" for d in folders]
+        return verified + [RELEASES_FIGURE]
