@@ -15,13 +15,18 @@ DRAG_DATA = f"{DRAG_DIR}/data.pt"
 DRAG_RECORDS = f"{DRAG_DIR}/records"
 PREDICTORS = list(DRAG_STUDY.LEARNED)
 DRAG_LEVELS = list(DRAG_STUDY.NOISE_LEVELS)
-# the validation fields (train.val_fields of the train split, drawn from the profile's seed)
-VAL_IDS = [
-    f"{i:03d}"
-    for i in validation_ids(
-        [int(i) for i in TRAIN_IDS], config["train"]["val_fields"], config["seed"]
-    )
-]
+# the validation fields (train.val_fields of the train split, drawn from the profile's seed);
+# a profile with too few train fields for them (a test's one-field dataset) plans none
+VAL_IDS = (
+    [
+        f"{i:03d}"
+        for i in validation_ids(
+            [int(i) for i in TRAIN_IDS], config["train"]["val_fields"], config["seed"]
+        )
+    ]
+    if config["train"]["val_fields"] < len(TRAIN_IDS)
+    else []
+)
 
 PREDICTOR_CHECKPOINTS = [
     f"{CKPT}/{p}/seed{s}.pt" for p in PREDICTORS for s in TRAIN_SEEDS
