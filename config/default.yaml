@@ -52,7 +52,7 @@ workflow:
   studies: [conditions, budget]
   # the releases beyond wind_data/ the conditions study also runs in: [authors] (the
   # authors' wind strength, wind_data/authors: 60 fields, about 80 min on 2 cores to
-  # simulate) once that release is cut; it is being calibrated (its data card)
+  # simulate) once that release is cut (calibrated; its data card)
   study_winds: []
   train_seeds: [0, 1, 2]
   extra_seeds: [0]

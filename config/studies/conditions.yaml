@@ -21,7 +21,7 @@ winds:
     label: the authors' wind strength (release authors-1, wind_data/authors)
     set:
       wind_dir: wind_data/authors
-      wind.forcing_rate: 1.0
+      wind.forcing_rate: 0.9
       wind.init_rms_speed: 2.7
       wind.max_speed: 35.0
       wind.steps_per_frame: 28

@@ -128,7 +128,7 @@ AUTHORS_VERSION = "authors-1"
 """``product_version`` of the authors'-strength release: release 2's 60 seeds in a stronger wind."""
 AUTHORS_DATE_CREATED = "2026-12-18"
 """Date the authors'-strength files were generated (ISO 8601)."""
-AUTHORS_WIND = WindConfig(forcing_rate=1.0, init_rms_speed=2.7, max_speed=35.0, steps_per_frame=28)
+AUTHORS_WIND = WindConfig(forcing_rate=0.9, init_rms_speed=2.7, max_speed=35.0, steps_per_frame=28)
 """Wind parameters of the authors'-strength release. The forcing rate and the initial speed
 were calibrated on the 10 test fields so that their mean Re at 0, 30 and 60 s lies within 10 %
 of the paper's 3.9e6, 5.6e6 and 6.6e6 (wind_data/authors/README.md has the numbers). The
