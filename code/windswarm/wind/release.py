@@ -126,7 +126,7 @@ def is_release(cfg: WindConfig, field_id: int) -> bool:
 # -- the authors'-strength release (wind_data/authors) ----------------------------------------
 AUTHORS_VERSION = "authors-1"
 """``product_version`` of the authors'-strength release: release 2's 60 seeds in a stronger wind."""
-AUTHORS_DATE_CREATED = "2026-12-18"
+AUTHORS_DATE_CREATED = "2026-12-22"
 """Date the authors'-strength files were generated (ISO 8601)."""
 AUTHORS_WIND = WindConfig(forcing_rate=0.9, init_rms_speed=2.7, max_speed=35.0, steps_per_frame=28)
 """Wind parameters of the authors'-strength release. The forcing rate and the initial speed
