@@ -50,10 +50,10 @@ workflow:
   # the studies of docs/studies.md (config/studies/*.yaml) that the `studies` target
   # builds; `all` is the paper's pipeline alone (2 h on 2 cores)
   studies: [conditions, budget]
-  # the releases beyond wind_data/ the conditions study also runs in: [authors] (the
-  # authors' wind strength, wind_data/authors: 60 fields, about 80 min on 2 cores to
-  # simulate) once that release is cut (calibrated; its data card)
-  study_winds: []
+  # the releases beyond wind_data/ the conditions study also runs in: authors (the
+  # authors' wind strength, wind_data/authors, its data card: 60 fields, about 30 min on
+  # 2 cores to simulate; `snakemake --cores 2 study_winds` builds just them)
+  study_winds: [authors]
   train_seeds: [0, 1, 2]
   extra_seeds: [0]
   sensitivity_seeds: [0]

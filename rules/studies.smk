@@ -45,11 +45,12 @@ if STUDY_WINDS:
         study_winds="|".join(re.escape(d) for d in STUDY_WINDS),
 
     rule generate_study_wind:
+        # the profile of the release's first condition is written here, not taken from
+        # study_profile_condition: a job-made input would resimulate present files. Sources
+        # only, and ancient: an edited study file must not make Snakemake resimulate a release
         input:
-            # ancient: an edited study file must not make Snakemake resimulate a release
-            profile=lambda w: ancient(
-                f"{COND_DIR}/{STUDY_WINDS[w.study_winds]}/profile.yaml"
-            ),
+            base=ancient(PROFILE),
+            study=ancient(study_file(CONFIG_DIR, "conditions")),
         output:
             nc="{study_winds}/wind_{id}.nc",
         log:
@@ -58,9 +59,14 @@ if STUDY_WINDS:
         resources:
             mem_mb=2000,
             runtime=30,
+        params:
+            condition=lambda w: STUDY_WINDS[w.study_winds],
+            profile=lambda w: f"{COND_DIR}/logs/generate_wind/{w.study_winds}/{w.id}.yaml",
         shell:
-            "OMP_NUM_THREADS=1 windswarm generate-wind --config {input.profile:q}"
-            " --id {wildcards.id} --out {output.nc:q} > {log:q} 2>&1"
+            "windswarm study-profile --base {input.base:q} --study {input.study:q}"
+            " --condition {params.condition} --out {params.profile:q} > {log:q} 2>&1"
+            " && OMP_NUM_THREADS=1 windswarm generate-wind --config {params.profile:q}"
+            " --id {wildcards.id} --out {output.nc:q} >> {log:q} 2>&1"
 
     rule verify_study_wind_field:
         input:
@@ -101,6 +107,12 @@ if STUDY_WINDS:
         shell:
             "windswarm plot-re-evolution --data-dir {params.dirs:q} --label {params.labels:q}"
             " --out {output:q} > {log:q} 2>&1"
+
+    rule study_winds:
+        # the winds-only route of the added releases (wind_data/authors/README.md): built,
+        # checked against their committed manifests, verified, and their Re figure
+        input:
+            STUDIES_PLAN.wind_outputs(),
 
     rule verify_study_winds:
         # the whole release: every field, extra files and an edited index
