@@ -60,6 +60,10 @@ conditions:
     label: 9 interior robots scored
     set: {}
     robots: interior  # the ours evaluations, scored on the interior robots only
+  noise_pressure:
+    label: sensor noise and dynamic pressure
+    set: {swarm.noise_position: 0.1, swarm.noise_velocity: 0.1, swarm.noise_pressure: 1.0,
+          swarm.pressure_model: dynamic}
   as_run:
     label: all as-run factors together
     set:
