@@ -1,11 +1,12 @@
-"""The direct-optimisation study: its grid runs the optimiser's own CLI, and its verdict
-follows the issue's rule from the measured ratios."""
+"""The direct-optimisation study: the default cell's grid runs the optimiser's own CLI
+unchanged, and its verdict follows the issue's rule from the measured ratios."""
 
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
-from windswarm.studies.direct import GRID, Row, _verdict, methods
+from windswarm.studies.direct import CELLS, GRID, Row, _verdict, methods
 from windswarm.training.direct import DirectConfig, _parser
 
 
@@ -18,19 +19,48 @@ def _row(name: str, optimiser: str, objective: str, ratio: float, reward: float)
     )  # fmt: skip
 
 
-def test_every_cell_is_a_valid_command_of_the_optimiser():
-    names = [run.name for run in GRID]
-    assert len(set(names)) == len(names) == 8
+def test_every_run_of_every_cell_is_a_valid_command_of_the_optimiser():
     fields = [f.name for f in dataclasses.fields(DirectConfig)]
+    for cell in CELLS:
+        names = [run.name for run in cell.runs]
+        assert len(set(names)) == len(names) == (8 if cell.name == "default" else 4)
+        for run in cell.runs:
+            cmd = run.command("train")
+            assert cmd[1:4] == ["-m", "windswarm.training.direct", "train"]
+            args = _parser().parse_args(cmd[3:])
+            cfg = DirectConfig(
+                **{k: getattr(args, k) for k in fields if getattr(args, k) is not None}
+            )
+            assert (cfg.policy, cfg.objective, cfg.method) == (
+                run.policy,
+                run.objective,
+                run.method,
+            )
+            assert args.config == cell.config and args.out == run.checkpoint
+            # every cell starts from the default cell's initial weights
+            assert cfg.init == DirectConfig(policy=run.policy, method=run.method).init
+
+
+def test_the_default_cell_keeps_its_runs_paths_and_rows():
+    default = CELLS[0]
+    assert default.name == "default" and default.changes == {} and default.runs == GRID
+    assert [run.name for run in GRID] == [
+        "linear_apg__reward", "full__reward", "mlp_base__reward", "linear_cmaes__reward",
+        "linear_apg__position", "full__position", "mlp_base__position", "linear_cmaes__position",
+    ]  # fmt: skip
     for run in GRID:
-        cmd = run.command("train")
-        assert cmd[1:4] == ["-m", "windswarm.training.direct", "train"]
-        args = _parser().parse_args(cmd[3:])
-        cfg = DirectConfig(**{k: getattr(args, k) for k in fields if getattr(args, k) is not None})
-        assert (cfg.policy, cfg.objective, cfg.method) == (run.policy, run.objective, run.method)
-        assert args.out == run.checkpoint and run.checkpoint.parent.name == "direct"
-    # the table's rows: tracking only, SAC's two shipped models, then every cell
+        assert run.checkpoint == Path("checkpoints/direct") / f"{run.name}.pt"
+        assert run.command()[4:6] == ["--config", "config/default.yaml"]
+    # the 6 APG checkpoints committed before the cells are still the default cell's
+    shipped = sorted(p.name for p in Path("checkpoints/direct").glob("*.pt"))
+    assert set(shipped) <= {run.checkpoint.name for run in GRID}
+    assert default.records == Path("results/direct/eval")
+    # the table's rows: tracking only, SAC's two shipped models, then every run
     assert [m.name for m in methods()][:3] == ["tracking", "sac_full", "sac_mlp_base"]
+    assert [m.checkpoint for m in methods()][1:3] == [
+        "checkpoints/full/seed0.pt",
+        "checkpoints/mlp_base/seed0.pt",
+    ]
     assert len(methods()) == 3 + len(GRID)
 
 

@@ -4,12 +4,43 @@
 Does the reward or the optimiser cap the paper's method near half of tracking only's error?
 The policies of :mod:`windswarm.training.direct` (the full GCNN, the Base MLP and a linear
 policy, each optimised for the paper's reward and for the 10-60 s position error, without
-RL) are evaluated on the frozen protocol beside SAC's shipped seed-0 checkpoints and
-tracking only, and tabulated in ``runs/default/results/direct/direct_table.{md,csv}``::
+RL) are evaluated on the frozen protocol beside SAC's seed-0 checkpoints and tracking only,
+in several CELLS of the issue's grid (noise, prediction, pressure, winds), and tabulated in
+``runs/default/results/direct/direct_table.{md,csv}``, one section per cell::
 
-    python -m windswarm.studies.direct train     # the grid of GRID (missing checkpoints only)
+    python -m windswarm.studies.direct train     # every cell's runs (missing checkpoints only)
     python -m windswarm.studies.direct evaluate  # windswarm evaluate + the reward of each
     python -m windswarm.studies.direct table     # the table and the per-episode results
+    python -m windswarm.studies.direct train --cells noise0 --only full__reward  # a subset
+
+The cells (:data:`CELLS`), each ``config/default.yaml`` with a few keys changed:
+
+- ``default``: no change; the 8 runs of :data:`GRID` (linear, full and Base-MLP APG, linear
+  CMA-ES, for each objective), beside SAC's shipped models;
+- ``noise0``: sensor noise off. Does the noise make the reward penalise the decoded route?
+  Decoding the tracking force from ``e_r`` multiplies the position noise by
+  ``m / (c_N dt^2)``, so with the paper's noise that route costs reward;
+- ``substep``: the authors' prediction (``substep`` from the true state), which removes the
+  decoded-tracking channel: ``e`` then holds the disturbance and the present step's noise;
+- ``authors``: the authors' wind strength (release authors-1, ``winds.authors`` of
+  ``config/studies/conditions.yaml``), about 2.5x our drag, so the force noise is no longer
+  the size of the drag; beside the conditions study's ``authors_ours`` SAC models.
+
+The other cells run the linear policy and the full GCNN by APG, for both objectives, with the
+default cell's APG budget, train fields and initial weights (SAC's default-profile seed-0
+models). The pressure cell (``swarm.pressure_model: dynamic``) is not run, for its cost: a
+cell is about an hour of optimisation on the shared 2-core machine (the default cell's runs
+took 430-1380 s each) plus five evaluations, and the dynamic pressure adds a sensed channel
+rather than changing how the reward treats the decoded route, which is the question here.
+
+A non-default cell's profile is written to ``results/direct/profiles/<cell>.yaml`` and passed
+as ``--config`` to the optimiser and to ``windswarm evaluate``; its checkpoints go to
+``checkpoints/direct/<cell>/`` and its records to ``results/direct/eval/<cell>/`` (the
+default cell keeps ``checkpoints/direct/`` and ``results/direct/eval/``). Each cell's ratios
+are to its own tracking-only record. A SAC row runs only where it is legitimate
+(:func:`sac_check`): the checkpoint trained in the cell's winds, with the cell's simulator
+(``windswarm evaluate`` refuses another), and a train section that differs at most in the
+fields it trained on.
 
 Score: the headline's, the robot-mean position error at 10, 20, ..., 60 s averaged per
 episode, then over the 3 episodes of each of the 10 test fields; ratio to tracking only
@@ -21,8 +52,12 @@ The reward comes from a second run of the protocol's episodes
 
 .. autosummary::
 
-   Run               one cell of the grid
-   GRID              the cells run
+   Cell              one cell of the grid: its profile changes and SAC rows
+   CELLS             the cells run
+   Run               one optimisation of a cell
+   GRID              the default cell's runs
+   write_profile     a cell's profile, validated, as YAML
+   sac_check         whether a SAC checkpoint may be scored in a cell
    protocol_rewards  per-episode mean reward of a controller on the protocol's episodes
    build_rows        records -> table rows
 """
@@ -36,38 +71,52 @@ import json
 import subprocess
 import sys
 from dataclasses import asdict, dataclass, field
+from dataclasses import fields as dataclass_fields
 from pathlib import Path
 
 import numpy as np
 import torch
 import xarray as xr
+import yaml
 
-from windswarm.config import load_config
+from windswarm.config import CONFIG_DIR, load_config, section, validate_config
 from windswarm.evaluation import metrics, protocol
 from windswarm.evaluation.run import load_protocol_winds, settings
 from windswarm.integrity import atomic_write_text
+from windswarm.studies.profiles import load_study, override
 from windswarm.studies.scores import field_scores, instants, interval, ratio_interval
 from windswarm.swarm.controllers import CompensationController, TrackingOnly
 from windswarm.swarm.env import SwarmEnv
 from windswarm.swarm.rollout import rollout
 from windswarm.training import checkpoint as ckpt
+from windswarm.training.sac import SACConfig
 
 CONFIG = "config/default.yaml"
 CHECKPOINTS = Path("checkpoints/direct")
 RECORDS = Path("results/direct/eval")
+PROFILES = Path("results/direct/profiles")
 OUT = Path("runs/default/results/direct")
 TRAIN_IDS = (1, 2, 11, 20, 44)  # the train fields on disk when the grid ran (the table says so)
+DEFAULT = "default"  # the cell whose paths predate the cells (its checkpoints are shipped)
+
+
+def profile_path(cell: str, folder: Path = PROFILES) -> str:
+    """The ``--config`` of a cell's commands: ``config/default.yaml`` for the default cell,
+    else its written profile ``<folder>/<cell>.yaml``."""
+    return CONFIG if cell == DEFAULT else str(folder / f"{cell}.yaml")
 
 
 @dataclass(frozen=True)
 class Run:
-    """One cell: a policy, an objective and an optimiser, with its budget."""
+    """One optimisation: a policy, an objective and an optimiser, with its budget, in a cell
+    (its snapshots: ``windswarm.training.direct.snapshots_path``, one file per cell and run)."""
 
     policy: str
     objective: str
     method: str = "apg"
     args: tuple[str, ...] = ()
     """Further ``python -m windswarm.training.direct`` arguments (budget)."""
+    cell: str = DEFAULT
 
     @property
     def name(self) -> str:
@@ -76,7 +125,8 @@ class Run:
 
     @property
     def checkpoint(self) -> Path:
-        return CHECKPOINTS / f"{self.name}.pt"
+        folder = CHECKPOINTS if self.cell == DEFAULT else CHECKPOINTS / self.cell
+        return folder / f"{self.name}.pt"
 
     @property
     def model(self) -> str:
@@ -86,7 +136,8 @@ class Run:
         """The command that trains (``train``), selects (``select``) or does both."""
         ids = [str(i) for i in TRAIN_IDS]
         return [
-            sys.executable, "-m", "windswarm.training.direct", stage, "--config", CONFIG,
+            sys.executable, "-m", "windswarm.training.direct", stage,
+            "--config", profile_path(self.cell),
             "--train-ids", *ids, "--objective", self.objective, "--policy", self.policy,
             "--method", self.method, *self.args, "--out", str(self.checkpoint),
         ]  # fmt: skip
@@ -107,6 +158,125 @@ GRID: tuple[Run, ...] = tuple(
     )
 )
 
+
+@dataclass(frozen=True)
+class Cell:
+    """One cell of the issue's grid: ``config/default.yaml`` with ``changes`` set."""
+
+    name: str
+    label: str
+    changes: dict = field(default_factory=dict)
+    """Dotted profile keys and their values (as a study file's ``set``)."""
+    sac: dict = field(default_factory=dict)
+    """SAC rows: model -> checkpoint, scored beside the cell's runs."""
+
+    @property
+    def runs(self) -> tuple[Run, ...]:
+        """The default cell's :data:`GRID`; elsewhere linear and full APG, both objectives."""
+        if self.name == DEFAULT:
+            return GRID
+        return tuple(
+            Run(policy, objective, args=APG_BUDGET, cell=self.name)
+            for objective in ("reward", "position")
+            for policy in ("linear", "full")
+        )
+
+    @property
+    def config(self) -> str:
+        """The profile the cell's commands run under."""
+        return profile_path(self.name)
+
+    @property
+    def records(self) -> Path:
+        return RECORDS if self.name == DEFAULT else RECORDS / self.name
+
+
+# the authors' winds are the conditions study's (one definition: its winds.authors entry)
+_AUTHORS = load_study(CONFIG_DIR / "studies" / "conditions.yaml")["winds"]["authors"]
+_NOISE = ("swarm.noise_position", "swarm.noise_velocity", "swarm.noise_pressure")
+CELLS: tuple[Cell, ...] = (
+    Cell(
+        DEFAULT,
+        "the default profile",
+        sac={"full": "checkpoints/full/seed0.pt", "mlp_base": "checkpoints/mlp_base/seed0.pt"},
+    ),
+    Cell("noise0", "sensor noise off", dict.fromkeys(_NOISE, 0.0)),
+    Cell(
+        "substep",
+        "the authors' prediction (substep, from the true state)",
+        {"swarm.prediction": "substep", "swarm.prediction_state": "true_state"},
+    ),
+    Cell(
+        "authors",
+        _AUTHORS["label"],
+        dict(_AUTHORS["set"]),
+        sac={
+            "full": "checkpoints/conditions/authors_ours/full/seed0.pt",
+            "mlp_base": "checkpoints/conditions/authors_ours/mlp_base/seed0.pt",
+        },
+    ),
+)
+CELL = {cell.name: cell for cell in CELLS}
+
+
+def cell_profile(cell: Cell) -> dict:
+    """``config/default.yaml`` with the cell's changes, validated by the profile schema."""
+    base = load_config(CONFIG)
+    if cell.name == DEFAULT:
+        return base
+    profile = override(base, cell.changes, f"{__name__}: cell {cell.name}")
+    name = f"{base['profile']}/direct/{cell.name}"
+    return validate_config(dict(profile, profile=name), source=name)
+
+
+def write_profile(cell: Cell, folder: Path = PROFILES) -> Path:
+    """Write a non-default cell's profile to ``<folder>/<cell>.yaml`` (atomically)."""
+    out = Path(profile_path(cell.name, folder))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    changes = ", ".join(f"{k}: {v!r}" for k, v in cell.changes.items())
+    header = f"# written by python -m {__name__} from {CONFIG}: cell {cell.name} ({changes})\n"
+    atomic_write_text(out, header + yaml.safe_dump(cell_profile(cell), sort_keys=False))
+    return out
+
+
+# train keys a SAC row may differ in: the fields it trained on (the conditions study used
+# all 50 train fields, val_fields 0); the test fields do not depend on them
+SAC_TRAIN_DIFFERENCES = frozenset({"val_fields"})
+
+
+def sac_check(checkpoint: str | Path, config: dict) -> tuple[list[str], str]:
+    """Whether a SAC checkpoint may be scored under the cell profile ``config``.
+
+    The simulator settings are ``windswarm evaluate``'s to check (it refuses others); the
+    winds it does not check, so this does.
+
+    Returns
+    -------
+    accepted : list of str
+        Train-section differences within :data:`SAC_TRAIN_DIFFERENCES` (then the evaluation
+        passes ``--allow-train-mismatch``).
+    refusal : str
+        Why the row is not legitimate here, or ``""``.
+    """
+    side = json.loads(ckpt.sidecar_path(checkpoint).read_text())
+    trained = side.get("profile", {})
+    here, there = trained.get("wind_dir"), config["wind_dir"]
+    if here != there:
+        return [], f"trained in the winds of {here!r}, the cell's are {there!r}"
+    wind = json.loads(json.dumps(config["wind"]))
+    # keys an older sidecar lacks are left out; source and url say only where files came from
+    keys = (set(trained.get("wind", {})) & set(wind)) - {"source", "url"}
+    other = sorted(k for k in keys if trained["wind"][k] != wind[k])
+    if other:
+        return [], f"trained in other winds ({', '.join(f'wind.{k}' for k in other)})"
+    profile_train = asdict(section(config, "train", SACConfig))
+    stale = ckpt.train_mismatch(side.get("train", {}), profile_train, frozenset({"seed"}))
+    keys = {line.split(":")[0].removeprefix("train.") for line in stale}
+    if keys - SAC_TRAIN_DIFFERENCES:
+        return [], "trained with another train section: " + "; ".join(stale)
+    return stale, ""
+
+
 LABELS = {"full": "full GCNN", "mlp_base": "Base MLP", "linear": "linear policy"}
 
 
@@ -123,16 +293,12 @@ class Method:
     extra: dict = field(default_factory=dict)
 
 
-def methods() -> list[Method]:
-    """Tracking only, SAC's shipped seed-0 models and the grid, in the table's order."""
-    rows = [
-        Method("tracking", "tracking only", "none", "-", "-"),
-        Method("sac_full", "full GCNN", "full", "reward", "SAC (shipped)",
-               "checkpoints/full/seed0.pt"),
-        Method("sac_mlp_base", "Base MLP", "mlp_base", "reward", "SAC (shipped)",
-               "checkpoints/mlp_base/seed0.pt"),
-    ]  # fmt: skip
-    for run in GRID:
+def methods(cell: Cell = CELLS[0]) -> list[Method]:
+    """Tracking only, the cell's SAC models and its runs, in the table's order."""
+    rows = [Method("tracking", "tracking only", "none", "-", "-")]
+    for model, path in cell.sac.items():
+        rows.append(Method(f"sac_{model}", LABELS[model], model, "reward", "SAC (shipped)", path))
+    for run in cell.runs:
         optimiser = "APG (BPTT)" if run.method == "apg" else "CMA-ES"
         rows.append(
             Method(
@@ -185,20 +351,33 @@ def protocol_rewards(
     return np.concatenate(rewards), np.concatenate(errors), np.concatenate(fields)
 
 
-def evaluate(names: list[str] | None = None) -> None:
-    """``windswarm evaluate`` and :func:`protocol_rewards` of every method lacking a record."""
-    config = load_config(CONFIG)
-    RECORDS.mkdir(parents=True, exist_ok=True)
-    for method in methods():
+def evaluate(names: list[str] | None = None, cell: Cell = CELLS[0]) -> None:
+    """``windswarm evaluate`` and :func:`protocol_rewards` of every method of ``cell``
+    lacking a record."""
+    if cell.name != DEFAULT:
+        write_profile(cell)
+    config = load_config(cell.config)  # what windswarm evaluate reads
+    cell.records.mkdir(parents=True, exist_ok=True)
+    for method in methods(cell):
         if names and method.name not in names:
             continue
-        nc, side = RECORDS / f"{method.name}.nc", RECORDS / f"{method.name}.reward.json"
+        nc = cell.records / f"{method.name}.nc"
+        side = cell.records / f"{method.name}.reward.json"
+        where = f"[{cell.name}] {method.name}"
         if method.checkpoint and not Path(method.checkpoint).is_file():
-            print(f"{method.name}: no checkpoint {method.checkpoint} yet, skipped", flush=True)
+            print(f"{where}: no checkpoint {method.checkpoint} yet, skipped", flush=True)
             continue
         if not nc.is_file():
-            cmd = ["windswarm", "evaluate", "--config", CONFIG, "--out", str(nc)]
+            cmd = ["windswarm", "evaluate", "--config", cell.config, "--out", str(nc)]
             if method.checkpoint:
+                if method.optimiser == "SAC (shipped)":
+                    accepted, refusal = sac_check(method.checkpoint, config)
+                    if refusal:
+                        print(f"{where}: not scored in this cell: {refusal}", flush=True)
+                        continue
+                    if accepted:
+                        print(f"{where}: accepted: {'; '.join(accepted)}", flush=True)
+                        cmd += ["--allow-train-mismatch"]
                 model = json.loads(ckpt.sidecar_path(method.checkpoint).read_text())["model"]
                 cmd += ["--method", model, "--checkpoint", method.checkpoint]
             else:
@@ -207,18 +386,18 @@ def evaluate(names: list[str] | None = None) -> None:
             print(" ".join(cmd), flush=True)
             subprocess.run(cmd, check=True)
         if not side.is_file():
-            reward, error, fields = protocol_rewards(_controller(method), config)
+            reward, error, fields_ = protocol_rewards(_controller(method), config)
             with xr.open_dataset(nc, engine="netcdf4") as ds:
                 recorded = ds["position_error"].isel(method=0, seed=0).mean("robot").values
-                same_fields = np.array_equal(ds["field_id"].values, fields)
+                same_fields = np.array_equal(ds["field_id"].values, fields_)
             gap = float(np.abs(recorded - error).max())
             if not same_fields or gap > 1e-6:  # float32 record
-                raise RuntimeError(f"{method.name}: the reward run is not the record's ({gap})")
+                raise RuntimeError(f"{where}: the reward run is not the record's ({gap})")
             text = json.dumps(
-                {"reward": reward.tolist(), "field_id": fields.tolist(), "check_gap_m": gap}
+                {"reward": reward.tolist(), "field_id": fields_.tolist(), "check_gap_m": gap}
             )
             atomic_write_text(side, text + "\n")
-            print(f"{method.name}: mean reward {reward.mean():.4f} (record gap {gap:.1e} m)")
+            print(f"{where}: mean reward {reward.mean():.4f} (record gap {gap:.1e} m)")
 
 
 @dataclass
@@ -249,16 +428,18 @@ class Row:
     checkpoint_sha256: str = ""
 
 
-def build_rows(reps: int, seed: int) -> tuple[list[Row], list[dict], str, list[str]]:
-    """Rows of every method with a record, the per-episode results, the instants and the
-    methods without a record (not run)."""
-    base, fields, attrs = field_scores(RECORDS / "tracking.nc")
+def build_rows(
+    reps: int, seed: int, cell: Cell = CELLS[0]
+) -> tuple[list[Row], list[dict], str, list[str]]:
+    """Rows of every method of ``cell`` with a record, the per-episode results, the instants
+    and the methods without a record (not run); ratios to the cell's own tracking only."""
+    base, fields, attrs = field_scores(cell.records / "tracking.nc")
     when = " ".join(f"{t:g}" for t in instants(attrs))
     rows, episodes, missing = [], [], []
     sac_per_field = None  # SAC full's per-field rewards, for the paired comparison
-    for method in methods():
-        nc = RECORDS / f"{method.name}.nc"
-        side = RECORDS / f"{method.name}.reward.json"
+    for method in methods(cell):
+        nc = cell.records / f"{method.name}.nc"
+        side = cell.records / f"{method.name}.reward.json"
         if not (nc.is_file() and side.is_file()):
             missing.append(method.name)
             continue
@@ -364,39 +545,28 @@ def _verdict(rows: list[Row]) -> str:
     return " ".join(lines)
 
 
-def write_table(reps: int, seed: int) -> None:
-    """``direct_table.{md,csv}`` and ``episodes.csv`` under :data:`OUT`."""
-    rows, episodes, when, missing = build_rows(reps, seed)
-    OUT.mkdir(parents=True, exist_ok=True)
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(asdict(rows[0])))
-    writer.writeheader()
-    for row in rows:
-        writer.writerow(asdict(row))
-    atomic_write_text(OUT / "direct_table.csv", buf.getvalue())
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(episodes[0]))
-    writer.writeheader()
-    writer.writerows(episodes)
-    atomic_write_text(OUT / "episodes.csv", buf.getvalue())
+def _changes(cell: Cell) -> str:
+    return ", ".join(f"`{k}: {v}`" for k, v in cell.changes.items()) or "no change"
 
-    budgets = "; ".join(f"{r.name}: {' '.join(r.args)}" for r in GRID)
-    header = [
-        "# Direct optimisation: the best memoryless policy, without RL",
-        "",
-        "Generated by `python -m windswarm.studies.direct table` (module docstring of "
-        "`windswarm.studies.direct`; the runs by `windswarm.training.direct`). Default "
-        "profile (n 25, k 12, the paper's noise, prediction `paper`, static pressure). "
-        f"Policies optimised on the train fields {list(TRAIN_IDS)} (the train fields on "
-        "disk when the grid ran), initialised from SAC's seed-0 checkpoints (the linear "
-        "policy from zero, i.e. tracking only); the snapshot kept is the one with the best "
-        "objective on the 5 validation fields; then evaluated once on the 10 test fields "
-        "(30 episodes). Budgets: " + budgets + ".",
-        "",
-        f"Score: robot-mean position error at {when} s, averaged per episode, then per test "
-        "field; brackets: 95 % intervals with the field as the unit (Student t; the ratio's "
-        "from a bootstrap paired over the fields). Reward: the paper's, mean over robots and "
-        "steps, per field, Student t over the fields (higher is better).",
+
+def _section(cell: Cell, reps: int, seed: int) -> tuple[list[str], list[Row], list[dict]]:
+    """The markdown of one cell, its rows and its per-episode results."""
+    lines = [f"## {cell.label} (`{cell.name}`: {_changes(cell)})", ""]
+    tracking = cell.records / "tracking.nc"
+    if not tracking.is_file():
+        return lines + [f"Not run: no tracking-only record ({tracking}).", ""], [], []
+    rows, episodes, when, missing = build_rows(reps, seed, cell)
+    config, notes = cell_profile(cell), []
+    for r in rows:
+        if r.optimiser == "SAC (shipped)":
+            accepted, _ = sac_check(r.checkpoint, config)
+            notes += [f"{r.checkpoint}, {a}" for a in accepted]
+    budgets = "; ".join(f"{r.name}: {' '.join(r.args)}" for r in cell.runs)
+    lines += [
+        f"Score at {when} s. Runs: {budgets}. SAC: "
+        + (", ".join(f"`{p}`" for p in cell.sac.values()) or "none (no SAC model trained here)")
+        + (f" (trained otherwise in: {'; '.join(notes)})" if notes else "")
+        + ".",
         "",
         "**What it decides.** " + _verdict(rows),
         "",
@@ -408,13 +578,76 @@ def write_table(reps: int, seed: int) -> None:
     ]
     for r in rows:
         val = "" if r.selected_batch < 0 else f"{r.val_objective:.4f} ({r.selected_batch})"
-        header.append(
+        lines.append(
             f"| {r.label} | {r.optimiser} | {r.objective} | {r.error:.3f} [{r.error_low:.3f}, "
             f"{r.error_high:.3f}] | **{r.ratio:.3f}** [{r.ratio_low:.3f}, {r.ratio_high:.3f}] "
             f"| {r.reward:.3f} [{r.reward_low:.3f}, {r.reward_high:.3f}] | {val} |"
         )
-    atomic_write_text(OUT / "direct_table.md", "\n".join(header) + "\n")
+    return lines + [""], rows, episodes
+
+
+def write_table(reps: int, seed: int, cells: tuple[Cell, ...] = CELLS) -> None:
+    """``direct_table.{md,csv}`` and ``episodes.csv`` under :data:`OUT`, one section (and
+    a ``cell`` column) per cell."""
+    header = [
+        "# Direct optimisation: the best memoryless policy, without RL",
+        "",
+        "Generated by `python -m windswarm.studies.direct table` (module docstring of "
+        "`windswarm.studies.direct`; the runs by `windswarm.training.direct`). The profile "
+        "is `config/default.yaml` (n 25, k 12, the paper's noise, prediction `paper`, static "
+        "pressure, release 2) with each cell's changes; the cells of the issue's grid run: "
+        + ", ".join(f"`{c.name}`" for c in cells)
+        + ". The pressure cell (`swarm.pressure_model: dynamic`) is not run, for its cost "
+        "(about an hour of optimisation per cell on the shared 2-core machine, plus five "
+        "evaluations; it adds a sensed channel rather than changing how the reward treats "
+        f"the decoded route). Policies optimised on the train fields {list(TRAIN_IDS)} (the "
+        "train fields on disk when the grid ran), initialised from SAC's default-profile "
+        "seed-0 checkpoints (the linear policy from zero, i.e. tracking only); the snapshot "
+        "kept is the one with the best objective on the 5 validation fields; then evaluated "
+        "once on the 10 test fields (30 episodes). Each cell's ratios are to its own "
+        "tracking only.",
+        "",
+        "Score: robot-mean position error at the instants named in each section, averaged "
+        "per episode, then per test field; brackets: 95 % intervals with the field as the "
+        "unit (Student t; the ratio's from a bootstrap paired over the fields). Reward: the "
+        "paper's, mean over robots and steps, per field, Student t over the fields (higher "
+        "is better).",
+        "",
+    ]
+    table, episodes = [], []
+    for cell in cells:
+        lines, rows, eps = _section(cell, reps, seed)
+        header += lines
+        table += [{"cell": cell.name, **asdict(row)} for row in rows]
+        episodes += [{"cell": cell.name, **ep} for ep in eps]
+    OUT.mkdir(parents=True, exist_ok=True)
+    columns = ["cell", *(f.name for f in dataclass_fields(Row))]
+    ep_columns = ["cell", "name", "episode", "field_id", "position_error_10_60s_m", "mean_reward"]
+    for name, cols, data in (
+        ("direct_table.csv", columns, table),
+        ("episodes.csv", ep_columns, episodes),
+    ):
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=cols)
+        writer.writeheader()
+        writer.writerows(data)
+        atomic_write_text(OUT / name, buf.getvalue())
+    atomic_write_text(OUT / "direct_table.md", "\n".join(header).rstrip() + "\n")
     print(f"wrote {OUT / 'direct_table.md'}, {OUT / 'direct_table.csv'}, {OUT / 'episodes.csv'}")
+
+
+def train(names: list[str] | None = None, cell: Cell = CELLS[0]) -> None:
+    """Run the optimiser for every run of ``cell`` lacking a checkpoint."""
+    if cell.name != DEFAULT:
+        print(f"[{cell.name}] profile {write_profile(cell)}", flush=True)
+    for run in cell.runs:
+        if names and run.name not in names:
+            continue
+        if run.checkpoint.is_file():
+            print(f"[{cell.name}] {run.checkpoint}: there, kept", flush=True)
+            continue
+        print(f"[{cell.name}] {run.name}: {' '.join(run.command())}", flush=True)
+        subprocess.run(run.command(), check=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -425,22 +658,17 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("stage", choices=("train", "evaluate", "table"))
-    p.add_argument("--only", nargs="+", help="method names (default: all)")
+    p.add_argument("--cells", nargs="+", choices=list(CELL), help="cells (default: all)")
+    p.add_argument("--only", nargs="+", help="run or method names (default: all)")
     args = p.parse_args(argv)
-    config = load_config(CONFIG)
-    if args.stage == "train":
-        for run in GRID:
-            if args.only and run.name not in args.only:
-                continue
-            if run.checkpoint.is_file():
-                print(f"{run.checkpoint}: there, kept", flush=True)
-                continue
-            subprocess.run(run.command(), check=True)
-    elif args.stage == "evaluate":
-        evaluate(args.only)
-    else:
+    cells = tuple(CELL[c] for c in args.cells) if args.cells else CELLS
+    if args.stage == "table":
+        config = load_config(CONFIG)
         ev = config.get("evaluation", {})
-        write_table(int(ev.get("bootstrap_reps", 10000)), int(config.get("seed", 0)))
+        write_table(int(ev.get("bootstrap_reps", 10000)), int(config.get("seed", 0)), cells)
+        return 0
+    for cell in cells:
+        (train if args.stage == "train" else evaluate)(args.only, cell)
     return 0
 
 

@@ -604,8 +604,12 @@ def _splits(config: dict[str, Any]) -> tuple[Path, list[int], list[int]]:
 
 def snapshots_path(out: Path) -> Path:
     """Where ``train`` keeps the snapshots of the run whose checkpoint is ``out``:
-    ``results/direct/snapshots/<name>.pt`` (not shipped)."""
-    return Path("results") / "direct" / "snapshots" / f"{Path(out).stem}.pt"
+    ``results/direct/snapshots/<name>.pt`` for ``checkpoints/direct/<name>.pt``, and
+    ``results/direct/snapshots/<cell>/<name>.pt`` for a cell's ``.../direct/<cell>/<name>.pt``
+    (not shipped; a cell's runs must not overwrite the default cell's snapshots)."""
+    out = Path(out)
+    cell = () if out.parent.name in ("direct", "") else (out.parent.name,)
+    return Path("results", "direct", "snapshots", *cell, f"{out.stem}.pt")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -691,6 +695,7 @@ def _train_stage(
         "wall_time_s": round(time.perf_counter() - wall, 1),
         "command": ["python", "-m", "windswarm.training.direct", *argv],
     }
+    snap_path.parent.mkdir(parents=True, exist_ok=True)
     ckpt.save_torch(snap_path, record)
     print(f"wrote {len(snapshots)} snapshots to {snap_path}", flush=True)
 
