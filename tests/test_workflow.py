@@ -31,10 +31,12 @@ def plan(workdir: Path, target: str, profile: Path = DEFAULT) -> dict[str, int]:
 
 @pytest.fixture
 def workdir(tmp_path):
-    """A fresh working directory holding the committed wind manifests, as a clean clone."""
-    (tmp_path / "wind_data").mkdir()
-    for name in ("index.csv", "SHA256SUMS"):
-        shutil.copy(PROJECT_ROOT / "wind_data" / name, tmp_path / "wind_data" / name)
+    """A fresh working directory holding the committed wind manifests (release 2's and
+    those of the releases the studies add, wind_data/authors), as a clean clone."""
+    for folder in ("wind_data", "wind_data/authors"):
+        (tmp_path / folder).mkdir()
+        for name in ("index.csv", "SHA256SUMS"):
+            shutil.copy(PROJECT_ROOT / folder / name, tmp_path / folder / name)
     return tmp_path
 
 
