@@ -117,15 +117,15 @@ def test_the_shipped_studies_plan_what_the_workflow_runs(profile):
     # the job counts of `snakemake -n studies` (train_condition, evaluate_condition, ...)
     config = load_config(CONFIG_DIR / f"{profile}.yaml")
     p = StudiesPlan.from_config(config, CONFIG_DIR)
-    # release 2: 9 conditions train (2 models, or the full model alone for sum and layers);
+    # release 2: 10 conditions train (2 models, or the full model alone for sum and layers);
     # the authors' winds (where the profile runs them): 5 conditions, 2 seeds for ours and
-    # all as-run
-    authors = 14 if "authors" in config["workflow"]["study_winds"] else 0
-    assert len(p.conditions.checkpoints()) == 18 + authors
+    # all as-run, whose 4 runs are skipped (not trained yet): 10 checkpoints
+    authors = 10 if "authors" in config["workflow"]["study_winds"] else 0
+    assert len(p.conditions.checkpoints()) == 20 + authors
     own = p.conditions.own_results()
     learned = [r for r in own if "/classical/" not in r and "/baselines/" not in r]
-    assert len(learned) == 18 + authors
-    assert len([r for r in own if "/classical/" in r]) == 10 + 10 * bool(authors)
+    assert len(learned) == 20 + authors
+    assert len([r for r in own if "/classical/" in r]) == 12 + 10 * bool(authors)
     assert len([r for r in own if "/baselines/" in r]) == 20 * bool(authors)
     if "budget" in p.studies:
         assert len(p.budget.checkpoints()) == 20 and len(p.budget.results()) == 22

@@ -144,9 +144,10 @@ class Run:
 
 
 # the budget is small (the grid ran on a shared 2-core machine): 6 batches of 8 episodes
-# (APG: 30 windows each), 12 CMA-ES generations of 10 candidates on 4 episodes
+# (APG: 30 windows each); CMA-ES: 60 generations of 12 candidates on 4 episodes (12
+# generations of 10 never left the start for the reward: its validation objective rose)
 APG_BUDGET = ("--episodes", "6", "--num-envs", "8", "--val-every", "2")
-CMAES_BUDGET = ("--episodes", "12", "--popsize", "10", "--num-envs", "4", "--val-every", "3")
+CMAES_BUDGET = ("--episodes", "60", "--popsize", "12", "--num-envs", "4", "--val-every", "6")
 GRID: tuple[Run, ...] = tuple(
     run
     for objective in ("reward", "position")
