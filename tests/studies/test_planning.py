@@ -129,6 +129,9 @@ def test_the_shipped_studies_plan_what_the_workflow_runs(profile):
     assert len([r for r in own if "/baselines/" in r]) == 20 * bool(authors)
     if "budget" in p.studies:
         assert len(p.budget.checkpoints()) == 20 and len(p.budget.results()) == 22
+    # what the reference check reads: one evaluation per checkpoint (no baseline, no
+    # classical record: they have no checkpoint to compare)
+    assert len(p.learned_results()) == len(p.checkpoints())
     assert study_file(CONFIG_DIR, "budget").endswith("config/studies/budget.yaml")
 
 

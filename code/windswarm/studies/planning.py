@@ -333,7 +333,8 @@ class StudiesPlan:
         """Evaluations of the studies' own checkpoints (the committed reference covers them)."""
         out = self.conditions.own_results() if "conditions" in self.studies else []
         out += self.budget.results() if "budget" in self.studies else []
-        return sorted({r for r in out if "/classical/" not in r})
+        # the classical controllers and the section-1 baselines have no checkpoint
+        return sorted({r for r in out if "/classical/" not in r and "/baselines/" not in r})
 
     def checkpoints(self) -> list[str]:
         """The built studies' checkpoints, snapshots included."""
