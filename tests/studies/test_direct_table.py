@@ -72,7 +72,7 @@ def test_the_verdict_reads_the_ratios_as_the_issue_says():
         _row("b", "APG (BPTT)", "position", 0.22, -3.0),
     ]
     text = _verdict(optimiser_capped)
-    assert "well below 0.5, so the optimiser" in text
+    assert "well below SAC's 0.50, so the optimiser" in text
     assert "above SAC's (SAC is below" in text and "not above" not in text
     reward_capped = [
         sac,
@@ -87,5 +87,17 @@ def test_the_verdict_reads_the_ratios_as_the_issue_says():
     ]
     text = _verdict(neither)
     assert "neither case holds" in text and "not above SAC's." in text
+    assert "what a memoryless policy can read from this state" in text
     assert "Caveat" in text and "Caveat" not in _verdict(optimiser_capped)
     assert "incomplete" in _verdict([sac])
+    # the rule reads against the cell's own SAC model: in stronger winds SAC's 0.41 is near
+    # the reward optimum (0.39), far above the position optimum (0.19): the reward caps
+    strong = [
+        _row("sac_full", "SAC (shipped)", "reward", 0.41, -0.97),
+        _row("a", "APG (BPTT)", "reward", 0.39, -0.91),
+        _row("b", "APG (BPTT)", "position", 0.19, -2.3),
+    ]
+    assert "the reward design caps the method" in _verdict(strong)
+    # without a SAC model in the cell, the default cell's 0.5 is the reference
+    alone = [_row("a", "APG (BPTT)", "reward", 0.23, -0.17), _row("b", "APG", "position", 0.17, -1)]
+    assert "well below 0.5, so the reward does not cap" in _verdict(alone)

@@ -489,6 +489,10 @@ def build_rows(
     return rows, episodes, when, missing
 
 
+MARGIN = 0.1
+"""Ratio points by which "well below" and "far lower" of the issue's rule are meant."""
+
+
 def _verdict(rows: list[Row]) -> str:
     """What the rows decide, from the measured ratios (the issue's rule)."""
     by = {r.name: r for r in rows}
@@ -527,21 +531,31 @@ def _verdict(rows: list[Row]) -> str:
             "reward beyond the paired interval, so the reward optimum is not established and "
             "the rule below reads a lower bound of it."
         )
-    if best_reward.ratio < 0.4:
-        lines.append(
-            "Reading (the issue's rule): the reward-optimal ratio is well below 0.5, so the "
-            "optimiser (SAC), not the reward, keeps the method near 0.5."
+    # the issue's rule, read against the cell's own SAC model where there is one (else the
+    # 0.5 of the default cell's): "well below" and "far lower" mean by more than MARGIN
+    ref, ref_text = (sac.ratio, f"SAC's {sac.ratio:.2f}") if sac else (0.5, "0.5")
+    if best_reward.ratio < ref - MARGIN:
+        then = (
+            "so the optimiser (SAC), not the reward, caps the method."
+            if sac
+            else "so the reward does not cap the method here (no SAC model was trained in "
+            "this cell, so whether SAC reaches that optimum is not measured)."
         )
-    elif best_position.ratio <= 0.3:
         lines.append(
-            "Reading (the issue's rule): the reward-optimal ratio stays near 0.5 while the "
-            "position-optimal one is far lower, so the reward design caps the method."
+            f"Reading (the issue's rule): the reward-optimal ratio ({best_reward.ratio:.2f}) is "
+            f"well below {ref_text}, " + then
+        )
+    elif best_position.ratio <= best_reward.ratio - MARGIN:
+        lines.append(
+            f"Reading (the issue's rule): the reward-optimal ratio ({best_reward.ratio:.2f}) "
+            f"stays near {ref_text} while the position-optimal one "
+            f"({best_position.ratio:.2f}) is far lower, so the reward design caps the method."
         )
     else:
         lines.append(
-            "Reading (the issue's rule): neither case holds cleanly (the reward-optimal ratio "
-            "is not well below 0.5 and the position-optimal one is not near 0.2 within this "
-            "budget)."
+            "Reading (the issue's rule): neither case holds: neither objective reaches "
+            f"below {min(best_reward.ratio, best_position.ratio):.2f} within this budget, so "
+            "what a memoryless policy can read from this state, not the reward, caps it."
         )
     return " ".join(lines)
 
