@@ -67,11 +67,13 @@ def main(argv: list[str] | None = None) -> int:
         top, bottom = axes[0, col], axes[1, col]
         _panel(top, bottom, rows[rows["winds"] == name], window)
         top.set_title(name, fontsize=7)
+        if col:  # each release has its own conditions: its labels go right, clear of col 0's
+            for ax in (top, bottom):
+                ax.yaxis.tick_right()
     axes[0, 0].legend(loc="best", fontsize=6)
-    axes[1, -1].legend(loc="best", fontsize=5)
     fields, seeds = int(rows["fields"].max()), int(rows["seeds"].max())
-    axes[1, -1].set_title(f"95 % CI, unit: test field ({fields}); seeds: up to {seeds}",
-                          loc="right", fontsize=6)  # fmt: skip
+    note = f"95 % CI, unit: test field ({fields}); seeds: up to {seeds}"
+    axes[1, -1].legend(loc="best", fontsize=5, title=note, title_fontsize=5)
     _style.save(fig, args.out)
     print(f"wrote {args.out}")
     return 0
