@@ -68,15 +68,19 @@ def test_shipped_checkpoints_are_evaluated_not_retrained(workdir):
 
 def test_conditions_figure_trains_each_condition_and_its_own_baseline(workdir):
     jobs = plan(workdir, "figures/conditions.pdf")
-    # 9 trained conditions x the full model + 7 x the Base MLP (sum and layers change only the
-    # graph), and 'ours' for both: the study's common protocol (all 50 train fields) differs
-    # from the default profile's validation split, so its baseline is its own; 'interior'
-    # rescores it
-    assert jobs["train_condition"] == jobs["evaluate_condition"] == 18
+    # release 2: 10 trained conditions x the full model + 8 x the Base MLP (sum and layers
+    # change only the graph), and 'ours' for both: the study's common protocol (all 50 train
+    # fields) differs from the default profile's validation split, so its baseline is its
+    # own; 'interior' rescores it. Release authors-1 (workflow.study_winds): ours (2 seeds),
+    # noise, pressure, noise + pressure x both models; all as-run is skipped (not trained)
+    assert jobs["train_condition"] == jobs["evaluate_condition"] == 20 + 10
     assert "train_agent" not in jobs and "evaluate_agent" not in jobs
     assert jobs["evaluate_classical"] == 2  # tracking only and the observer, as in the default
-    assert jobs["evaluate_condition_classical"] == 2 * 5  # the 5 conditions with a new simulator
-    assert jobs["study_profile_condition"] == 10
+    # the 6 release-2 conditions with a new simulator, and the 5 of the authors' winds
+    assert jobs["evaluate_condition_classical"] == 2 * (6 + 5)
+    assert jobs["evaluate_condition_baselines"] == 4 * 5  # the section-1 baselines there
+    assert jobs["generate_study_wind"] == 60 and jobs["verify_study_wind_field"] == 60
+    assert jobs["study_profile_condition"] == 11 + 5
 
 
 def test_budget_figure_runs_one_training_per_model_with_snapshots(workdir):
@@ -92,7 +96,7 @@ def test_shipped_study_checkpoints_are_evaluated_not_retrained(workdir):
     shutil.copytree(PROJECT_ROOT / "checkpoints", workdir / "checkpoints")
     jobs = plan(workdir, "figures/conditions.pdf")
     assert "train_condition" not in jobs and "train_agent" not in jobs
-    assert jobs["evaluate_condition"] == 18
+    assert jobs["evaluate_condition"] == 20 + 10  # release 2 and the authors' winds
     jobs = plan(workdir, "figures/budget.pdf")
     assert not any(rule.startswith("train_budget") for rule in jobs)
     assert jobs["evaluate_budget"] == 2 * 2 * 5
