@@ -119,8 +119,8 @@ def test_the_shipped_studies_plan_what_the_workflow_runs(profile):
     p = StudiesPlan.from_config(config, CONFIG_DIR)
     # release 2: 10 conditions train (2 models, or the full model alone for sum and layers);
     # the authors' winds (where the profile runs them): 5 conditions, 2 seeds for ours and
-    # all as-run, whose 4 runs are skipped (not trained yet): 10 checkpoints
-    authors = 10 if "authors" in config["workflow"]["study_winds"] else 0
+    # all as-run, whose full model is skipped (not trained yet): 12 checkpoints
+    authors = 12 if "authors" in config["workflow"]["study_winds"] else 0
     assert len(p.conditions.checkpoints()) == 20 + authors
     own = p.conditions.own_results()
     learned = [r for r in own if "/classical/" not in r and "/baselines/" not in r]

@@ -207,7 +207,8 @@ def _main_table(conditions: dict[str, dict[str, Row]]) -> list[str]:
     ]
     for r in conditions.values():
         lines.append(
-            f"| {r['full'].label} | {r['full'].robots} | {r['full'].seeds} "
+            f"| {r['full'].label} | {r['full'].robots} "
+            f"| {max(r['full'].seeds, r['mlp_base'].seeds)} "  # a model may be skipped
             f"| {_cell(r['full'], False)} "
             f"| {_cell(r['mlp_base'], False)} | {_cell(r['tracking'], False)} "
             f"| {_cell(r['observer'], False)} | **{_cell(r['full'], True)}** "
