@@ -9,9 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from windswarm.config import load_config
+from windswarm.config import CONFIG_DIR, load_config
 from windswarm.studies import direct
 from windswarm.studies.direct import CELL, CELLS, cell_profile, methods, sac_check, write_profile
+from windswarm.studies.planning import study_file
+from windswarm.studies.profiles import load_study
 from windswarm.wind.release import AUTHORS_WIND
 
 
@@ -51,15 +53,12 @@ def test_the_cells_are_the_issues_in_order_and_write_valid_profiles(tmp_path):
 
 
 def test_the_authors_cell_runs_in_the_authors_winds():
-    keys = dict(CELL["authors"].changes)
-    assert keys.pop("wind_dir") == "wind_data/authors"
-    for dotted, value in keys.items():
-        assert getattr(AUTHORS_WIND, dotted.removeprefix("wind.")) == value, dotted
-    changed = {
-        f for f in AUTHORS_WIND.__dataclass_fields__
-        if getattr(AUTHORS_WIND, f) != getattr(type(AUTHORS_WIND)(), f)
-    }  # fmt: skip
-    assert changed == {k.removeprefix("wind.") for k in keys}
+    # the cell's keys are the conditions study's winds.authors set, which
+    # tests/studies/test_planning.py checks against the release's AUTHORS_WIND
+    study = load_study(study_file(CONFIG_DIR, "conditions"))
+    assert CELL["authors"].changes == study["winds"]["authors"]["set"]
+    assert CELL["authors"].changes["wind_dir"] == "wind_data/authors"
+    assert CELL["authors"].changes["wind.forcing_rate"] == AUTHORS_WIND.forcing_rate
     # SAC rows only where a SAC model trained in the cell
     assert not CELL["noise0"].sac and not CELL["substep"].sac
     names = [m.name for m in methods(CELL["authors"])]
