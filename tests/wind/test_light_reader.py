@@ -24,7 +24,7 @@ from windswarm.cli import main as cli
 from windswarm.integrity import file_sha256
 from windswarm.wind import WindField, interp_periodic, open_dataset, open_field, split_ids
 from windswarm.wind.dataset import WindFileError, WindUnitsError, field_path, read_index
-from windswarm.wind.fetch import FetchError, fetch, part_path
+from windswarm.wind.fetch import FetchError, fetch, part_path, terminate_as_exit
 from windswarm.wind.verify import verify_wind
 
 REPO = Path(__file__).resolve().parents[2]
@@ -259,3 +259,25 @@ def test_a_trusted_manifest_is_copied_in_but_never_written_over_a_reference(
     with pytest.raises(FetchError, match="differs from --manifest .*nothing was changed"):
         fetch(url, dest, ids=[2], manifest=other)
     assert (dest / "SHA256SUMS").read_bytes() == before
+
+
+class _SignalsWhileNamed:
+    """A descriptor whose ``__set_name__`` (run while a class body is made, as in an import)
+    receives a real SIGTERM: Python 3.11 wraps what the handler raises in a RuntimeError."""
+
+    def __set_name__(self, owner, name):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler runs before this returns
+
+
+def test_sigterm_landing_in_an_import_still_exits_143_and_restores_the_handler():
+    handler = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(SystemExit) as caught, terminate_as_exit():
+
+        class Named:  # noqa: F841  (made for its __set_name__)
+            attribute = _SignalsWhileNamed()
+
+    assert caught.value.code == 128 + signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is handler
+    with pytest.raises(RuntimeError, match="not a signal"), terminate_as_exit():
+        raise RuntimeError("not a signal")  # an error without a signal stays itself

@@ -103,7 +103,9 @@ def test_sigterm_during_generate_wind_leaves_no_folder_and_no_temporary_file(tmp
     while not list(tmp.glob(f"{WORKDIR_PREFIX}{proc.pid}-*")) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert list(tmp.glob(f"{WORKDIR_PREFIX}{proc.pid}-*")), "the fluidsim run never started"
-    time.sleep(1.0)  # inside the time loop
+    # inside the time loop on a fast machine, still importing on a slow one: either way the
+    # exit is 143 (test_light_reader: a signal landing in an import)
+    time.sleep(1.0)
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=300) == 128 + signal.SIGTERM, proc.stderr.read()[-2000:]
     assert list(tmp.iterdir()) == []

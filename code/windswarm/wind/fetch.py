@@ -382,11 +382,16 @@ def terminate_as_exit():
     """Within the block, SIGTERM raises SystemExit(143), so ``finally`` clauses remove
     temporary files (a part file is kept on purpose: git-ignored, resumed by the next run).
 
+    The exit status is 143 wherever the signal lands: Python may wrap the handler's
+    SystemExit in another error (a RuntimeError when it lands in a class body's
+    ``__set_name__``, as during an import), and that error is turned back into the exit.
     The previous handler is restored afterwards; outside the main thread (where Python
     cannot set handlers) nothing changes.
     """
+    received: list[int] = []
 
     def _exit(signum, frame):
+        received.append(signum)
         raise SystemExit(128 + signum)
 
     if threading.current_thread() is not threading.main_thread():
@@ -395,6 +400,10 @@ def terminate_as_exit():
     previous = signal.signal(signal.SIGTERM, _exit)
     try:
         yield
+    except Exception as exc:
+        if received:
+            raise SystemExit(128 + received[0]) from exc
+        raise
     finally:
         signal.signal(signal.SIGTERM, previous)
 
