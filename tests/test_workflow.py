@@ -72,9 +72,8 @@ def test_conditions_figure_trains_each_condition_and_its_own_baseline(workdir):
     # change only the graph), and 'ours' for both: the study's common protocol (all 50 train
     # fields) differs from the default profile's validation split, so its baseline is its
     # own; 'interior' rescores it. Release authors-1 (workflow.study_winds): ours (2 seeds),
-    # noise, pressure, noise + pressure x both models, all as-run x the Base MLP (2 seeds;
-    # its full model is skipped, not trained yet)
-    assert jobs["train_condition"] == jobs["evaluate_condition"] == 20 + 12
+    # noise, pressure, noise + pressure and all as-run (2 seeds) x both models
+    assert jobs["train_condition"] == jobs["evaluate_condition"] == 20 + 14
     assert "train_agent" not in jobs and "evaluate_agent" not in jobs
     assert jobs["evaluate_classical"] == 2  # tracking only and the observer, as in the default
     # the 6 release-2 conditions with a new simulator, and the 5 of the authors' winds
@@ -97,7 +96,7 @@ def test_shipped_study_checkpoints_are_evaluated_not_retrained(workdir):
     shutil.copytree(PROJECT_ROOT / "checkpoints", workdir / "checkpoints")
     jobs = plan(workdir, "figures/conditions.pdf")
     assert "train_condition" not in jobs and "train_agent" not in jobs
-    assert jobs["evaluate_condition"] == 20 + 12  # release 2 and the authors' winds
+    assert jobs["evaluate_condition"] == 20 + 14  # release 2 and the authors' winds
     jobs = plan(workdir, "figures/budget.pdf")
     assert not any(rule.startswith("train_budget") for rule in jobs)
     assert jobs["evaluate_budget"] == 2 * 2 * 5

@@ -102,9 +102,6 @@ conditions:
     label: all as-run factors together
     winds: authors
     seeds: [0, 1]
-    # the full model not trained yet: its 2 runs (batch 204, 3 graph layers) are about
-    # 1.5 h of one core (release 2's took 37 min); its classical rows and baselines are scored
-    skip: [full]
     set:
       swarm.noise_position: 0.1
       swarm.noise_velocity: 0.1

@@ -118,9 +118,9 @@ def test_the_shipped_studies_plan_what_the_workflow_runs(profile):
     config = load_config(CONFIG_DIR / f"{profile}.yaml")
     p = StudiesPlan.from_config(config, CONFIG_DIR)
     # release 2: 10 conditions train (2 models, or the full model alone for sum and layers);
-    # the authors' winds (where the profile runs them): 5 conditions, 2 seeds for ours and
-    # all as-run, whose full model is skipped (not trained yet): 12 checkpoints
-    authors = 12 if "authors" in config["workflow"]["study_winds"] else 0
+    # the authors' winds (where the profile runs them): 5 conditions x both models, 2 seeds
+    # for ours and all as-run: 14 checkpoints
+    authors = 14 if "authors" in config["workflow"]["study_winds"] else 0
     assert len(p.conditions.checkpoints()) == 20 + authors
     own = p.conditions.own_results()
     learned = [r for r in own if "/classical/" not in r and "/baselines/" not in r]

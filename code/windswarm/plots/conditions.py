@@ -73,7 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     axes[0, 0].legend(loc="best", fontsize=6)
     fields, seeds = int(rows["fields"].max()), int(rows["seeds"].max())
     note = f"95 % CI, unit: test field ({fields}); seeds: up to {seeds}"
-    axes[1, -1].legend(loc="best", fontsize=5, title=note, title_fontsize=5)
+    # every method's legend below the panels: inside, it hid the baselines' points
+    handles, names = axes[1, -1].get_legend_handles_labels()
+    fig.legend(handles, names, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncols=4,
+               fontsize=5, title=note, title_fontsize=5)  # fmt: skip
     _style.save(fig, args.out)
     print(f"wrote {args.out}")
     return 0
