@@ -11,6 +11,7 @@ last bits that the batch size changes, and refuses another checkpoint's numbers.
 
 from __future__ import annotations
 
+import csv
 import json
 import shutil
 
@@ -97,3 +98,31 @@ def test_the_reference_tolerance_tells_the_shipped_checkpoints_apart():
                 pairs += 1
                 accepted += within(ea[e]["position_error_m"], eb[e]["position_error_m"])
     assert pairs > 1000 and accepted / pairs < 0.01
+
+
+def test_the_conditions_reference_agrees_with_the_studys_committed_compact_results():
+    # two committed records of the same evaluations: the reference's per-episode means and
+    # the study's compact files (float32); as-run conditions score only the interior robots
+    compact = PROJECT_ROOT / "runs" / "default" / "results" / "compact" / "conditions"
+    compared, interior = set(), set()
+    for protocol in sorted(compact.glob("*/protocol.json")):
+        methods = json.loads(protocol.read_text())["methods"]
+        with open(protocol.parent / "position_error.csv") as table:
+            rows = list(csv.DictReader(table))
+        for row in rows:
+            name = f"conditions/{row['condition']}/{row['method']}/seed{row['seed']}.pt"
+            if name not in REFERENCE:
+                continue
+            if (
+                methods[f"{row['condition']}/{row['method']}"]["attrs"].get("robots", "all")
+                != "all"
+            ):
+                interior.add(name)
+                continue
+            episode = REFERENCE[name]["episodes"][row["episode"]]
+            assert episode["field_id"] == int(row["field_id"]), (name, row["episode"])
+            fresh = float(row["position_error_episode_mean"])
+            assert within(fresh, episode["position_error_m"]), (name, row["episode"])
+            compared.add(name)
+    listed = {name for name in REFERENCE if name.startswith("conditions/")}
+    assert compared | interior == listed and len(compared) >= 28

@@ -237,7 +237,9 @@ DETAILS: dict[str, tuple[str, str]] = {
     "ship-checkpoints": (
         "Write checkpoints/SHA256SUMS and a new committed reference_eval.json (per-episode "
         "errors of each shipped checkpoint) from their evaluations. It replaces a committed "
-        "reference, so it refuses without --write.",
+        "reference, so it refuses without --write; --add only adds the checkpoints the "
+        "reference does not list (newly shipped ones), keeping every committed entry and "
+        "refusing while SHA256SUMS does not hold.",
         "windswarm ship-checkpoints --write --checkpoint-dir checkpoints "
         "--results results/eval/*/seed*.nc",
     ),

@@ -1,6 +1,7 @@
 """The frozen reference: written only on request, compared within a tolerance, never rewritten."""
 
 import json
+import shutil
 
 import xarray as xr
 
@@ -92,3 +93,53 @@ def test_a_folder_inside_another_profiles_folder_ships_its_own_files(
     assert cli([*ship, "--results", *_learned(eval_files)]) == 0
     listed = (folder / "SHA256SUMS").read_text()
     assert "full/seed0.pt" in listed and "mlp_base/seed0.pt" in listed
+
+
+def _moved(src, dst, checkpoint):
+    """A real evaluation file whose checkpoint was copied to ``checkpoint``, on disk."""
+    with xr.open_dataset(src) as ds:
+        moved = ds.load()
+    moved.attrs["checkpoint"] = str(checkpoint)
+    moved.to_netcdf(dst)
+    return str(dst)
+
+
+def test_add_extends_the_reference_and_never_rewrites_a_committed_entry(
+    eval_files, checkpoints, tmp_path, capsys
+):
+    # a copy of the folder, so the session's shared checkpoints stay as they are
+    folder = tmp_path / "ckpts"
+    shutil.copytree(checkpoints["full", 0].parents[1], folder)
+    for stale in (reference.REFERENCE_NAME, "SHA256SUMS"):
+        (folder / stale).unlink(missing_ok=True)
+    evals = {
+        key: _moved(eval_files[key], tmp_path / f"{key[0]}{key[1]}.nc", folder / key[0] /
+                    f"seed{key[1]}.pt")
+        for key in (("full", 0), ("full", 1), ("mlp_base", 0))
+    }  # fmt: skip
+    ship = ["ship-checkpoints", "--checkpoint-dir", str(folder), "--results"]
+    assert cli([*ship, evals["full", 0], evals["mlp_base", 0], "--add"]) == 1
+    assert "nothing to add to" in capsys.readouterr().err
+    assert cli([*ship, evals["full", 0], evals["mlp_base", 0], "--write"]) == 0
+    first = json.loads((folder / reference.REFERENCE_NAME).read_text())
+    sums = (folder / "SHA256SUMS").read_text().splitlines()
+
+    # a fresh evaluation 1 % off for a listed checkpoint leaves its entry as committed
+    evals["full", 0] = _scaled(evals["full", 0], tmp_path / "off.nc", 1.01)
+    assert cli([*ship, *evals.values(), "--add"]) == 0
+    assert "1 added, 2 kept as committed" in capsys.readouterr().out
+    added = json.loads((folder / reference.REFERENCE_NAME).read_text())
+    assert set(added) == {"full/seed0.pt", "full/seed1.pt", "mlp_base/seed0.pt"}
+    assert {name: added[name] for name in first} == first
+    assert added["full/seed1.pt"] == reference.episode_errors(evals["full", 1])
+    kept = [line for line in sums if not line.endswith(reference.REFERENCE_NAME)]
+    assert set(kept) <= set((folder / "SHA256SUMS").read_text().splitlines())
+
+    # a shipped file changed since SHA256SUMS: --add refuses, naming it, and writes nothing
+    written = (folder / reference.REFERENCE_NAME).read_bytes()
+    with open(folder / "mlp_base" / "seed0.json", "a") as sidecar:
+        sidecar.write("\n")
+    assert cli([*ship, *evals.values(), "--add"]) == 1
+    err = capsys.readouterr().err
+    assert "SHA256SUMS does not hold" in err and "mlp_base/seed0.json" in err
+    assert (folder / reference.REFERENCE_NAME).read_bytes() == written

@@ -26,8 +26,8 @@ checkpoint's numbers: wind fields regenerated on other hardware, which verify ca
 ``code/benchmarks/reference_tolerance.py`` on test field 6 and the shipped full model
 (docs/statistics.md): another batch size changed nothing; 1e-6 m/s of noise on the wind
 (the other-hardware deviation of a regenerated field) moved an episode's error by 1.4e-7
-relative; another training seed's checkpoint by 6.3e-2, and of the 3060 episode pairs of
-two different shipped checkpoints 1 falls within the tolerance. The tolerance tells
+relative; another training seed's checkpoint by 6.3e-2, and of the 58 230 episode pairs
+of two different shipped checkpoints 22 (0.04 %) fall within the tolerance. The tolerance tells
 checkpoints, code and protocols apart; telling wind fields apart is ``windswarm verify``'s
 job (1e-3 m/s of noise moves an episode's error by only 1.4e-5).
 """
@@ -43,7 +43,7 @@ from pathlib import Path
 import xarray as xr
 
 from windswarm.cli import command_help
-from windswarm.integrity import atomic_write_text, file_sha256, write_sums
+from windswarm.integrity import atomic_write_text, check_sums, file_sha256, write_sums
 
 REFERENCE_NAME = "reference_eval.json"
 DECIMALS = 7  # stored decimals of an episode's error, m
@@ -256,22 +256,43 @@ def _profile_folders() -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``windswarm ship-checkpoints``: write a new reference (``--write``)."""
+    """Entry point of ``windswarm ship-checkpoints``: write (``--write``) or extend (``--add``)."""
     parser = argparse.ArgumentParser(**command_help("ship-checkpoints"))
     parser.add_argument("--checkpoint-dir", required=True, type=Path)
     parser.add_argument("--results", nargs="+", required=True, help="evaluations of checkpoints")
-    parser.add_argument(
-        "--write", action="store_true", help="really replace the committed reference"
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--write", action="store_true", help="really replace the committed reference")
+    mode.add_argument(
+        "--add",
+        action="store_true",
+        help="add only the checkpoints the committed reference does not list, keeping its "
+        "entries and the SHA256SUMS lines of its files as they are",
     )
     args = parser.parse_args(argv)
     folder = args.checkpoint_dir
-    if not args.write:
+    if not (args.write or args.add):
         print(
             f"windswarm ship-checkpoints: this replaces the committed {folder / REFERENCE_NAME} "
-            "and SHA256SUMS; pass --write (or run `snakemake --cores 2 new_reference`)",
+            "and SHA256SUMS; pass --write (or run `snakemake --cores 2 new_reference`), or "
+            "--add to extend them with the checkpoints they do not list",
             file=sys.stderr,
         )
         return 2
+    path = folder / REFERENCE_NAME
+    reference, kept = {}, 0
+    if args.add:
+        if not path.is_file():
+            print(f"windswarm ship-checkpoints --add: {path} not found; nothing to add to "
+                  "(--write makes a first one)", file=sys.stderr)  # fmt: skip
+            return 1
+        # never bless a changed file: the lines it keeps must still hold
+        problems = check_sums(folder)
+        if problems:
+            listed = "\n  ".join(problems)
+            print("windswarm ship-checkpoints --add: the committed SHA256SUMS does not hold; "
+                  f"restore these files first:\n  {listed}", file=sys.stderr)  # fmt: skip
+            return 1
+        reference = json.loads(path.read_text())
 
     # another profile's checkpoint folder inside this one (checkpoints/smoke) is not shipped
     # (only folders strictly inside it: checkpoints/smoke itself lies inside checkpoints)
@@ -283,16 +304,22 @@ def main(argv: list[str] | None = None) -> int:
     shipped = sorted(p for p in folder.rglob("*") if p.suffix in (".pt", ".json", ".csv")
                      and ".resume" not in p.name and p.name != REFERENCE_NAME
                      and not any(p.resolve().is_relative_to(d) for d in nested))  # fmt: skip
-    reference = {}
-    for path in sorted(args.results):
-        entry = episode_errors(path)
+    added = 0
+    for result in sorted(args.results):
+        entry = episode_errors(result)
         ckpt = Path(entry["checkpoint"])
+        name = _relative(ckpt, folder)
+        if args.add and name in reference:
+            kept += 1
+            continue
         if file_sha256(ckpt) != entry["checkpoint_sha256"]:
-            print(f"windswarm ship-checkpoints: {path}: evaluated {ckpt} has changed since "
+            print(f"windswarm ship-checkpoints: {result}: evaluated {ckpt} has changed since "
                   "(sha256 differs); evaluate it again", file=sys.stderr)  # fmt: skip
             return 1
-        reference[_relative(ckpt, folder)] = entry
-    atomic_write_text(folder / REFERENCE_NAME, json.dumps(reference, indent=1, sort_keys=True))
-    write_sums(folder, shipped + [folder / REFERENCE_NAME])
-    print(f"{folder}: {len(shipped)} files in SHA256SUMS, {len(reference)} reference evaluations")
+        reference[name] = entry
+        added += 1
+    atomic_write_text(path, json.dumps(reference, indent=1, sort_keys=True))
+    write_sums(folder, shipped + [path])
+    counts = f"{added} added, {kept} kept as committed" if args.add else f"{added} written"
+    print(f"{folder}: {len(shipped)} files in SHA256SUMS; reference evaluations: {counts}")
     return 0
