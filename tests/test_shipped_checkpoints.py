@@ -113,16 +113,14 @@ def test_the_conditions_reference_agrees_with_the_studys_committed_compact_resul
             name = f"conditions/{row['condition']}/{row['method']}/seed{row['seed']}.pt"
             if name not in REFERENCE:
                 continue
-            if (
-                methods[f"{row['condition']}/{row['method']}"]["attrs"].get("robots", "all")
-                != "all"
-            ):
+            attrs = methods[f"{row['condition']}/{row['method']}"]["attrs"]
+            if attrs.get("robots", "all") != "all":
                 interior.add(name)
                 continue
             episode = REFERENCE[name]["episodes"][row["episode"]]
             assert episode["field_id"] == int(row["field_id"]), (name, row["episode"])
-            fresh = float(row["position_error_episode_mean"])
-            assert within(fresh, episode["position_error_m"]), (name, row["episode"])
+            stored = float(row["position_error_episode_mean"])
+            assert within(stored, episode["position_error_m"]), (name, row["episode"])
             compared.add(name)
     listed = {name for name in REFERENCE if name.startswith("conditions/")}
     assert compared | interior == listed and len(compared) >= 28

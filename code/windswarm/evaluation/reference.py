@@ -27,9 +27,9 @@ checkpoint's numbers: wind fields regenerated on other hardware, which verify ca
 (docs/statistics.md): another batch size changed nothing; 1e-6 m/s of noise on the wind
 (the other-hardware deviation of a regenerated field) moved an episode's error by 1.4e-7
 relative; another training seed's checkpoint by 6.3e-2, and of the 58 230 episode pairs
-of two different shipped checkpoints 22 (0.04 %) fall within the tolerance. The tolerance tells
-checkpoints, code and protocols apart; telling wind fields apart is ``windswarm verify``'s
-job (1e-3 m/s of noise moves an episode's error by only 1.4e-5).
+of two different shipped checkpoints 22 (0.04 %) fall within the tolerance. The tolerance
+tells checkpoints, code and protocols apart; telling wind fields apart is ``windswarm
+verify``'s job (1e-3 m/s of noise moves an episode's error by only 1.4e-5).
 """
 
 from __future__ import annotations
