@@ -13,11 +13,14 @@ def _learned(eval_files):
     return [str(p) for (name, _), p in eval_files.items() if name in ("full", "mlp_base")]
 
 
-def _scaled(src, dst, factor):
-    """A real evaluation file with every position error scaled by ``factor``, on disk."""
+def _rewritten(src, dst, factor=1.0, checkpoint=None):
+    """A real evaluation file with every position error scaled by ``factor`` and, given
+    ``checkpoint``, that path recorded as its checkpoint (a copied folder), on disk."""
     with xr.open_dataset(src) as ds:
         changed = ds.load()
     changed["position_error"] = changed["position_error"] * factor
+    if checkpoint is not None:
+        changed.attrs["checkpoint"] = str(checkpoint)
     changed.to_netcdf(dst)
     return str(dst)
 
@@ -42,8 +45,8 @@ def test_reference_is_written_only_with_write_and_checked_within_tolerance(
 
     # a deviation of 1e-6 relative (other hardware's size) passes, 1 % does not
     full0 = str(eval_files["full", 0])
-    small = _scaled(full0, tmp_path / "small.nc", 1 + 1e-6)
-    large = _scaled(full0, tmp_path / "large.nc", 1.01)
+    small = _rewritten(full0, tmp_path / "small.nc", 1 + 1e-6)
+    large = _rewritten(full0, tmp_path / "large.nc", 1.01)
     others = [p for p in evals if p != full0]
     assert cli([*check, "--results", small, *others, "--strict"]) == 0
     assert "| full/seed0.pt | within tolerance | largest deviation" in report.read_text()
@@ -95,15 +98,6 @@ def test_a_folder_inside_another_profiles_folder_ships_its_own_files(
     assert "full/seed0.pt" in listed and "mlp_base/seed0.pt" in listed
 
 
-def _moved(src, dst, checkpoint):
-    """A real evaluation file whose checkpoint was copied to ``checkpoint``, on disk."""
-    with xr.open_dataset(src) as ds:
-        moved = ds.load()
-    moved.attrs["checkpoint"] = str(checkpoint)
-    moved.to_netcdf(dst)
-    return str(dst)
-
-
 def test_add_extends_the_reference_and_never_rewrites_a_committed_entry(
     eval_files, checkpoints, tmp_path, capsys
 ):
@@ -113,8 +107,8 @@ def test_add_extends_the_reference_and_never_rewrites_a_committed_entry(
     for stale in (reference.REFERENCE_NAME, "SHA256SUMS"):
         (folder / stale).unlink(missing_ok=True)
     evals = {
-        key: _moved(eval_files[key], tmp_path / f"{key[0]}{key[1]}.nc", folder / key[0] /
-                    f"seed{key[1]}.pt")
+        key: _rewritten(eval_files[key], tmp_path / f"{key[0]}{key[1]}.nc",
+                        checkpoint=folder / key[0] / f"seed{key[1]}.pt")
         for key in (("full", 0), ("full", 1), ("mlp_base", 0))
     }  # fmt: skip
     ship = ["ship-checkpoints", "--checkpoint-dir", str(folder), "--results"]
@@ -125,7 +119,7 @@ def test_add_extends_the_reference_and_never_rewrites_a_committed_entry(
     sums = (folder / "SHA256SUMS").read_text().splitlines()
 
     # a fresh evaluation 1 % off for a listed checkpoint leaves its entry as committed
-    evals["full", 0] = _scaled(evals["full", 0], tmp_path / "off.nc", 1.01)
+    evals["full", 0] = _rewritten(evals["full", 0], tmp_path / "off.nc", 1.01)
     assert cli([*ship, *evals.values(), "--add"]) == 0
     assert "1 added, 2 kept as committed" in capsys.readouterr().out
     added = json.loads((folder / reference.REFERENCE_NAME).read_text())

@@ -11,9 +11,18 @@ import pytest
 
 from windswarm.config import CONFIG_DIR, load_config
 from windswarm.studies import direct
-from windswarm.studies.direct import CELL, CELLS, cell_profile, methods, sac_check, write_profile
+from windswarm.studies.direct import (
+    CELL,
+    CELLS,
+    GRID,
+    cell_profile,
+    methods,
+    sac_check,
+    write_profile,
+)
 from windswarm.studies.planning import study_file
 from windswarm.studies.profiles import load_study
+from windswarm.training.direct import snapshots_path
 from windswarm.wind.release import AUTHORS_WIND
 
 
@@ -119,11 +128,6 @@ def test_the_command_line_names_the_cells(stage):
 
 
 def test_a_cells_snapshots_never_overwrite_the_default_cells():
-    from pathlib import Path
-
-    from windswarm.studies.direct import CELLS, GRID
-    from windswarm.training.direct import snapshots_path
-
     paths = [snapshots_path(run.checkpoint) for cell in CELLS for run in cell.runs]
     assert len(set(paths)) == len(paths)
     for run in GRID:  # the default cell's snapshots stay where they were

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import csv
+import re
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -35,10 +38,6 @@ def test_other_winds_are_custom_fields_not_a_release():
 
 
 def test_the_committed_index_is_the_authors_release_on_release_2s_seeds_and_split():
-    import csv
-    import re
-    from pathlib import Path
-
     root = Path(__file__).resolve().parents[2]
     ours = list(csv.DictReader((root / "wind_data/authors/index.csv").open()))
     two = list(csv.DictReader((root / "wind_data/index.csv").open()))

@@ -279,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     path = folder / REFERENCE_NAME
-    reference, kept = {}, 0
+    reference, added, kept = {}, 0, 0
     if args.add:
         if not path.is_file():
             print(f"windswarm ship-checkpoints --add: {path} not found; nothing to add to "
@@ -304,7 +304,6 @@ def main(argv: list[str] | None = None) -> int:
     shipped = sorted(p for p in folder.rglob("*") if p.suffix in (".pt", ".json", ".csv")
                      and ".resume" not in p.name and p.name != REFERENCE_NAME
                      and not any(p.resolve().is_relative_to(d) for d in nested))  # fmt: skip
-    added = 0
     for result in sorted(args.results):
         entry = episode_errors(result)
         ckpt = Path(entry["checkpoint"])
